@@ -1,0 +1,138 @@
+"""The command line: the only place for paths, printing and exit codes.
+
+Exit status: 0 when the simulation ran (an infeasible mission is a result),
+2 for bad input or usage (one clear message per problem, no traceback),
+1 for an internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import traceback
+from pathlib import Path
+
+from . import __version__
+from .scenario import ALGORITHMS, ScenarioError, load_scenario
+
+EXIT_OK, EXIT_INTERNAL, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(Exception):
+    """Bad usage: reported as one line, exit status 2."""
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0 or value >= 2**63:
+        raise argparse.ArgumentTypeError(f"expected a whole number in [0, 2**63), got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="manet-sim",
+        description="Simulate robot teams planning their motion over a mobile ad hoc network.")
+    parser.add_argument("--version", action="version", version=f"manet-sim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run one scenario and write its trace")
+    run.add_argument("file", metavar="FILE", help="scenario YAML file")
+    run.add_argument("--algorithm", choices=ALGORITHMS, help="override the scenario's algorithm")
+    run.add_argument("--seed", type=_seed, help="override the scenario's seed")
+    run.add_argument("--out", metavar="DIR", type=Path,
+                     help="output folder (default: a new folder under runs/)")
+    run.add_argument("--force", action="store_true",
+                     help="write into --out even if it already holds files")
+    run.add_argument("--json", action="store_true",
+                     help="print the summary object alone, as JSON")
+
+    val = sub.add_parser("validate", help="load and check a scenario, run nothing")
+    val.add_argument("file", metavar="FILE", help="scenario YAML file")
+    return parser
+
+
+def _default_out(name: str, algorithm: str, seed: int) -> Path:
+    base = Path("runs") / f"{name}-{algorithm}-seed{seed}"
+    candidate, k = base, 2
+    while candidate.exists() and (not candidate.is_dir() or any(candidate.iterdir())):
+        candidate = base.with_name(f"{base.name}-{k}")
+        k += 1
+    return candidate
+
+
+def _prepare_out(out: Path, force: bool) -> None:
+    """Make sure ``out`` can take a run's files without losing anything."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: --out: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise UsageError(f"{out}: --out: folder already holds files; "
+                         "choose another --out or pass --force to overwrite")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{out}: --out: cannot create folder ({exc.strerror or exc})") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"{out}: --out: folder is not writable")
+
+
+def _run(args) -> int:
+    from .pipeline import simulate
+    from .report import human_summary, write_run
+    from .world import AlgorithmUnavailable
+
+    scenario = load_scenario(args.file)
+    changes = {}
+    if args.algorithm:
+        changes["algorithm"] = args.algorithm
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    scenario = dataclasses.replace(scenario, **changes)
+    out = args.out or _default_out(scenario.name, scenario.algorithm, scenario.seed)
+    _prepare_out(out, args.force)
+    try:
+        result = simulate(scenario)
+    except AlgorithmUnavailable as exc:
+        raise UsageError(f"{args.file}: algorithm: {exc}; try --algorithm direct") from None
+    write_run(result, out)
+    if args.json:
+        print(json.dumps(result.summary, allow_nan=False))
+    else:
+        print(human_summary(result.summary))
+        print(f"  written to          {out}")
+    return EXIT_OK
+
+
+def _validate(args) -> int:
+    scenario = load_scenario(args.file)
+    print(f"{args.file}: ok ({len(scenario.robots)} robots, algorithm {scenario.algorithm}, "
+          f"leader {scenario.leader!r})")
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return {"run": _run, "validate": _validate}[args.command](args)
+    except ScenarioError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return EXIT_USAGE
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("manet-sim: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the last line of defence
+        if os.environ.get("MANET_SIM_DEBUG"):
+            traceback.print_exc()
+        print(f"manet-sim: internal error: {type(exc).__name__}: {exc} "
+              "(set MANET_SIM_DEBUG=1 to see the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL

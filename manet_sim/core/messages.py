@@ -1,0 +1,30 @@
+"""The messages robots broadcast: typed, frozen values, dispatched by type.
+
+Only what a real robot could put in a packet goes in here: no references to
+another robot's state, no simulator objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Union
+
+RobotId = Union[int, str]
+
+
+@dataclass(frozen=True, slots=True)
+class Beacon:
+    """A robot's periodic hello: what Algorithm 3 needs to know of a neighbour.
+
+    ``layer`` is None while the robot has no routing state.
+    """
+
+    KIND = "BEACON"
+    robot: RobotId
+    seq: int
+    layer: int | None
+    neighbours: int
+
+
+Message = Beacon
+KINDS = (Beacon.KIND,)

@@ -1,0 +1,95 @@
+"""Piecewise-cubic 2-D trajectories: the one representation of motion.
+
+The direct mover, the B-spline planner and the world all speak it. A
+trajectory is a list of breakpoints ``t_0 < t_1 < ... < t_M`` and, for each
+segment, four coefficient vectors ``c_k`` with
+``p(t) = sum_k c_k (t - t_i)^k`` on ``[t_i, t_{i+1})``. After the last
+breakpoint the robot holds its final position at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    breaks: np.ndarray  # (M+1,) strictly increasing
+    coefs: np.ndarray   # (M, 4, 2): p = c0 + c1 tau + c2 tau^2 + c3 tau^3
+
+    def __post_init__(self):
+        b = np.asarray(self.breaks, dtype=float)
+        c = np.asarray(self.coefs, dtype=float)
+        if b.ndim != 1 or len(b) < 2:
+            raise ValueError("breaks must be a 1-D array of at least two times")
+        if not np.all(np.diff(b) > 0):
+            raise ValueError("breaks must be strictly increasing")
+        if c.shape != (len(b) - 1, 4, 2):
+            raise ValueError(f"coefs must have shape ({len(b) - 1}, 4, 2), got {c.shape}")
+        object.__setattr__(self, "breaks", b)
+        object.__setattr__(self, "coefs", c)
+
+    @property
+    def t_start(self) -> float:
+        return float(self.breaks[0])
+
+    @property
+    def t_end(self) -> float:
+        return float(self.breaks[-1])
+
+    def end_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.state(self.t_end)
+
+    def segment(self, t: float) -> tuple[float, float, np.ndarray]:
+        """The segment in force at time t: (start, end, coefs (4, 2)).
+
+        Before the first breakpoint the first segment is extended; from the
+        last breakpoint on, a resting segment to infinity is returned.
+        """
+        if t >= self.breaks[-1]:
+            p, _, _ = self._eval(len(self.coefs) - 1, self.breaks[-1])
+            rest = np.zeros((4, 2))
+            rest[0] = p
+            return float(self.breaks[-1]), np.inf, rest
+        i = max(int(np.searchsorted(self.breaks, t, side="right")) - 1, 0)
+        return float(self.breaks[i]), float(self.breaks[i + 1]), self.coefs[i]
+
+    def _eval(self, i: int, t: float):
+        c = self.coefs[i]
+        tau = t - self.breaks[i]
+        p = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
+        v = c[1] + tau * (2 * c[2] + 3 * tau * c[3])
+        a = 2 * c[2] + 6 * tau * c[3]
+        return p, v, a
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at time t."""
+        if t >= self.breaks[-1]:
+            p, _, _ = self._eval(len(self.coefs) - 1, self.breaks[-1])
+            return p, np.zeros(2), np.zeros(2)
+        i = max(int(np.searchsorted(self.breaks, t, side="right")) - 1, 0)
+        return self._eval(i, t)
+
+    def sample(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Vectorised state at every time in ``ts``: three (K, 2) arrays."""
+        ts = np.asarray(ts, dtype=float)
+        i = np.clip(np.searchsorted(self.breaks, ts, side="right") - 1, 0, len(self.coefs) - 1)
+        tau = np.minimum(ts, self.breaks[-1]) - self.breaks[i]
+        c = self.coefs[i]
+        tt = tau[:, None]
+        p = c[:, 0] + tt * (c[:, 1] + tt * (c[:, 2] + tt * c[:, 3]))
+        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
+        a = 2 * c[:, 2] + 6 * tt * c[:, 3]
+        after = ts >= self.breaks[-1]
+        v[after] = 0.0
+        a[after] = 0.0
+        return p, v, a
+
+
+def resting(position, t0: float = 0.0) -> Trajectory:
+    """A robot standing still at ``position`` from t0 on."""
+    c = np.zeros((1, 4, 2))
+    c[0, 0] = position
+    return Trajectory(np.array([t0, t0 + 1.0]), c)

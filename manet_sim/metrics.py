@@ -1,0 +1,189 @@
+"""Metrics: pure functions from a Trace to numbers (SPEC §3).
+
+Time fractions are measured on the trace's sample grid: a sample at t_k
+stands for the interval [t_k, t_k+1), and a percentage over [0, T] is the
+share of the samples with t_k < T (the sample at t = 0 alone when T = 0).
+Arrival times are refined between samples by linear interpolation of the
+distance to the goal.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .core.geometry import in_range
+from .trace import NO_ACCESS, NO_LAYER, Trace
+
+LIMIT_SLACK = 1e-6  # relative slack when checking speeds and accelerations
+
+
+def arrival_times(trace: Trace) -> list[float | None]:
+    """Per robot: the first time from which it stays within goal_tolerance of
+    its goal until the end of the trace; None if it is not there at the end."""
+    dist = np.linalg.norm(trace.pos - trace.goal[None], axis=2)  # (K, N)
+    tol = trace.goal_tolerance
+    out: list[float | None] = []
+    for i in range(dist.shape[1]):
+        d = dist[:, i]
+        outside = np.flatnonzero(d > tol)
+        if len(outside) == 0:
+            out.append(float(trace.t[0]))
+        elif outside[-1] == len(d) - 1:
+            out.append(None)
+        else:
+            k = int(outside[-1])
+            frac = (d[k] - tol) / (d[k] - d[k + 1])
+            out.append(float(trace.t[k] + frac * (trace.t[k + 1] - trace.t[k])))
+    return out
+
+
+def travel_time(arrivals: list[float | None]) -> float | None:
+    """When the last robot has arrived; None if any never does."""
+    if any(a is None for a in arrivals):
+        return None
+    return max(arrivals)
+
+
+def window(trace: Trace, t_end: float) -> np.ndarray:
+    """Indices of the samples that stand for [0, t_end]."""
+    idx = np.flatnonzero(trace.t < t_end)
+    return idx if len(idx) else np.array([0])
+
+
+def disconnected(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray:
+    """(K', N) bool: robot has no path to the leader in the unit-disk graph of
+    the true positions (edges where distance <= min(Rbar_i, Rbar_j))."""
+    samples = np.arange(len(trace.t)) if samples is None else samples
+    n = len(trace.ids)
+    out = np.zeros((len(samples), n), dtype=bool)
+    r_max = float(trace.comm_range.max())
+    for row, k in enumerate(samples):
+        p = trace.pos[k]
+        pairs = cKDTree(p).query_pairs(r_max * (1 + 1e-9), output_type="ndarray")
+        if len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
+            d = p[i] - p[j]
+            keep = in_range(d[:, 0] ** 2 + d[:, 1] ** 2, trace.comm_range[i], trace.comm_range[j])
+            pairs = pairs[keep]
+        graph = nx.Graph()
+        graph.add_nodes_from(range(n))
+        graph.add_edges_from(pairs.tolist())
+        reached = nx.node_connected_component(graph, int(trace.leader[k]))
+        out[row] = [i not in reached for i in range(n)]
+    return out
+
+
+def broken_chains(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray | None:
+    """(K', N) bool: the robot's own access chain does not lead to the leader.
+
+    None when the trace holds no routing state at all.
+    """
+    samples = np.arange(len(trace.t)) if samples is None else samples
+    if np.all(trace.layer[samples] == NO_LAYER):
+        return None
+    access = trace.access[samples]
+    leader = trace.leader[samples][:, None]
+    k_n, n = access.shape
+    rows = np.arange(k_n)[:, None]
+    cur = np.broadcast_to(np.arange(n), (k_n, n)).copy()
+    for _ in range(n):
+        moving = (cur != leader) & (cur != NO_ACCESS)
+        if not moving.any():
+            break
+        nxt = access[rows, np.where(cur == NO_ACCESS, 0, cur)]
+        cur = np.where(moving, nxt, cur)
+    return cur != leader
+
+
+def failure_pct(failed: np.ndarray, leader: np.ndarray) -> tuple[float | None, list[float | None]]:
+    """Mean and per-robot percentage of the samples a robot was failed, not
+    counting the samples in which it was itself the leader."""
+    n = failed.shape[1]
+    not_leader = leader[:, None] != np.arange(n)[None]
+    per: list[float | None] = []
+    for i in range(n):
+        m = not_leader[:, i]
+        per.append(float(100.0 * failed[m, i].mean()) if m.any() else None)
+    vals = [p for p in per if p is not None]
+    return (float(np.mean(vals)) if vals else None), per
+
+
+def proximity(trace: Trace) -> tuple[float | None, tuple[int, int] | None, float | None, set]:
+    """Smallest distance between two robots over the trace (value, pair of
+    indices, time) and the set of index pairs that ever came closer than
+    R_i + R_j."""
+    n = len(trace.ids)
+    if n < 2:
+        return None, None, None, set()
+    best, best_pair, best_t = np.inf, None, None
+    collided: set = set()
+    reach = 2 * float(trace.radius.max())
+    for k in range(len(trace.t)):
+        p = trace.pos[k]
+        tree = cKDTree(p)
+        d, j = tree.query(p, k=2)
+        i = int(np.argmin(d[:, 1]))
+        if d[i, 1] < best:
+            best, best_pair, best_t = float(d[i, 1]), tuple(sorted((i, int(j[i, 1])))), float(trace.t[k])
+        pairs = tree.query_pairs(reach, output_type="ndarray")
+        if len(pairs):
+            a, b = pairs[:, 0], pairs[:, 1]
+            close = np.linalg.norm(p[a] - p[b], axis=1) < trace.radius[a] + trace.radius[b]
+            collided.update(map(tuple, pairs[close].tolist()))
+    return best, best_pair, best_t, collided
+
+
+def _r(x: float | None, digits: int = 6) -> float | None:
+    return None if x is None else round(float(x), digits)
+
+
+def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int,
+              solver: dict | None = None) -> dict:
+    """The summary object of SPEC §6."""
+    ids = trace.ids
+    arrivals = arrival_times(trace)
+    travel = travel_time(arrivals)
+    samples = window(trace, travel if travel is not None else trace.t_max)
+    leader = trace.leader[samples]
+    comm, comm_per = failure_pct(disconnected(trace, samples), leader)
+    chains = broken_chains(trace, samples)
+    routing, routing_per = failure_pct(chains, leader) if chains is not None else (None, [None] * len(ids))
+    d_min, pair, t_min, collided = proximity(trace)
+    speed = np.linalg.norm(trace.vel, axis=2).max(axis=0)
+    accel = np.linalg.norm(trace.acc, axis=2).max(axis=0)
+    over = (speed > trace.max_speed * (1 + LIMIT_SLACK)) | (accel > trace.max_accel * (1 + LIMIT_SLACK))
+    counts = trace.messages.counts(trace.t_end)
+    feasible = (travel is not None and travel <= trace.t_max and not collided and not over.any())
+    solver = solver or {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
+                        "stale_rounds": 0}
+    return {
+        "scenario": scenario,
+        "algorithm": algorithm,
+        "seed": seed,
+        "feasible": bool(feasible),
+        "travel_time_s": _r(travel),
+        "comm_failure_pct": _r(comm, 4),
+        "routing_failure_pct": _r(routing, 4),
+        "min_distance_m": _r(d_min),
+        "min_distance_pair": None if pair is None else [ids[pair[0]], ids[pair[1]]],
+        "min_distance_t": _r(t_min),
+        "collisions": len(collided),
+        "collision_pairs": [[ids[a], ids[b]] for a, b in sorted(collided)],
+        "max_speed": _r(speed.max()),
+        "max_accel": _r(accel.max()),
+        "limits_exceeded": [ids[i] for i in np.flatnonzero(over)],
+        "messages_sent": sum(c["sent"] for c in counts.values()),
+        "messages_delivered": sum(c["delivered"] for c in counts.values()),
+        "messages_lost": sum(c["lost"] for c in counts.values()),
+        "traffic": counts,
+        "solver": solver,
+        "t_end": _r(trace.t_end),
+        "robots": [
+            {"id": ids[i], "arrival_s": _r(arrivals[i]), "comm_failure_pct": _r(comm_per[i], 4),
+             "routing_failure_pct": _r(routing_per[i], 4), "max_speed": _r(speed[i]),
+             "max_accel": _r(accel[i])}
+            for i in range(len(ids))
+        ],
+    }

@@ -1,0 +1,110 @@
+"""Turn a Result into files and a human summary (SPEC §6).
+
+Files are written to a temporary name in the target folder and moved into
+place, so a crash never leaves a half-written trace behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from .pipeline import Result
+from .trace import NO_ACCESS, NO_LAYER, Trace
+
+TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access")
+MESSAGE_COLUMNS = ("id", "t_send", "t_deliver", "kind", "src", "dst", "status")
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def summary_json(summary: dict) -> str:
+    return json.dumps(summary, indent=2, allow_nan=False) + "\n"
+
+
+def trajectories_csv(trace: Trace) -> str:
+    ids = [str(i) for i in trace.ids]
+    lines = [",".join(TRAJECTORY_COLUMNS)]
+    for k, t in enumerate(trace.t.tolist()):
+        p, v, a = trace.pos[k].tolist(), trace.vel[k].tolist(), trace.acc[k].tolist()
+        layer, access = trace.layer[k].tolist(), trace.access[k].tolist()
+        for i, rid in enumerate(ids):
+            lay = "" if layer[i] == NO_LAYER else str(layer[i])
+            acc = "" if access[i] == NO_ACCESS else ids[access[i]]
+            lines.append(f"{t:.6f},{rid},{p[i][0]:.6f},{p[i][1]:.6f},{v[i][0]:.6f},{v[i][1]:.6f},"
+                         f"{a[i][0]:.6f},{a[i][1]:.6f},{lay},{acc}")
+    return "\n".join(lines) + "\n"
+
+
+def messages_csv(trace: Trace) -> str:
+    ids = [str(i) for i in trace.ids]
+    t_end = trace.t_end
+    lines = [",".join(MESSAGE_COLUMNS)]
+    for m, t_send, t_deliver, kind, src, dst, lost in trace.messages.rows():
+        if dst is None:
+            lines.append(f"{m},{t_send:.9f},,{kind},{ids[src]},,unheard")
+            continue
+        status = "lost" if lost else ("delivered" if t_deliver <= t_end else "in_flight")
+        when = "" if lost else f"{t_deliver:.9f}"
+        lines.append(f"{m},{t_send:.9f},{when},{kind},{ids[src]},{ids[dst]},{status}")
+    return "\n".join(lines) + "\n"
+
+
+def write_run(result: Result, out: Path) -> list[Path]:
+    """Write summary.json, trajectories.csv and messages.csv into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = {
+        "trajectories.csv": trajectories_csv(result.trace),
+        "messages.csv": messages_csv(result.trace),
+        "summary.json": summary_json(result.summary),  # last: its presence marks a whole run
+    }
+    written = []
+    for name, text in files.items():
+        _atomic_write(out / name, text)
+        written.append(out / name)
+    return written
+
+
+def _fmt(x, unit: str = "", digits: int = 2) -> str:
+    return "—" if x is None else f"{x:.{digits}f}{unit}"
+
+
+def human_summary(summary: dict) -> str:
+    """A few lines a person reads after a run."""
+    s = summary
+    pair = s["min_distance_pair"]
+    lines = [
+        f"{s['scenario']} · {s['algorithm']} · seed {s['seed']}",
+        f"  feasible            {'yes' if s['feasible'] else 'no'}",
+        f"  travel time         {_fmt(s['travel_time_s'], ' s')}",
+        f"  comm failure        {_fmt(s['comm_failure_pct'], ' %', 1)}",
+        f"  routing failure     {_fmt(s['routing_failure_pct'], ' %', 1)}",
+        f"  min distance        {_fmt(s['min_distance_m'], ' m', 3)}"
+        + (f" (robots {pair[0]} and {pair[1]} at t = {s['min_distance_t']:.2f} s)" if pair else ""),
+        f"  collisions          {s['collisions']}",
+        f"  max speed / accel   {_fmt(s['max_speed'], ' m/s')} / {_fmt(s['max_accel'], ' m/s²')}",
+        f"  messages            {s['messages_sent']} sent, {s['messages_delivered']} delivered, "
+        f"{s['messages_lost']} lost",
+    ]
+    if s["solver"]["solves"]:
+        sv = s["solver"]
+        lines.append(f"  solver              {sv['solves']} solves, median {_fmt(sv['median_ms'], ' ms')}, "
+                     f"p90 {_fmt(sv['p90_ms'], ' ms')}, {sv['failures']} failed")
+    unarrived = [r["id"] for r in s["robots"] if r["arrival_s"] is None]
+    if unarrived:
+        lines.append(f"  not arrived         {', '.join(map(str, unarrived))}")
+    return "\n".join(lines)

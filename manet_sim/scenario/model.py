@@ -1,0 +1,175 @@
+"""The validated scenario: frozen dataclasses, one place for every key.
+
+Each field's default and meaning live here and nowhere else. The loader
+(``manet_sim.scenario.load``) turns a YAML document into these objects; the
+README's key table is checked against them by the test suite.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import Callable, Union
+
+from ..core.messages import RobotId
+
+ALGORITHMS = ("direct", "collision-only", "fixed-topology", "adaptive")
+"""Every algorithm name a scenario may ask for (SPEC §2)."""
+
+MAX_ROBOTS = 10_000
+"""The largest team a scenario may describe; larger requests are refused."""
+
+Vec2 = tuple[float, float]
+
+
+# --- value checks: each returns None when fine, else "expected ..." text ----
+
+Check = Callable[[object], "str | None"]
+
+
+def positive(x: float) -> str | None:
+    return None if x > 0 else "expected a positive number"
+
+
+def non_negative(x: float) -> str | None:
+    return None if x >= 0 else "expected a number >= 0"
+
+
+def probability(x: float) -> str | None:
+    return None if 0 <= x <= 1 else "expected a probability in [0, 1]"
+
+
+def at_least(bound: float) -> Check:
+    def check(x: float) -> str | None:
+        return None if x >= bound else f"expected a number >= {bound:g}"
+    return check
+
+
+def in_range(low: float, high: float) -> Check:
+    def check(x: float) -> str | None:
+        return None if low < x <= high else f"expected a number in ({low:g}, {high:g}]"
+    return check
+
+
+def key(doc: str, default=None, *, check: Check | None = None, required: bool = False):
+    """A scenario key: its meaning (with unit), default and value check."""
+    meta = {"doc": doc, "check": check, "required": required}
+    if required:
+        return field(metadata=meta)
+    if isinstance(default, (list, dict, set)):
+        raise TypeError("mutable default")
+    return field(default=default, metadata=meta)
+
+
+# --- the sections ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TimeConfig:
+    t_max: float = key("s; the mission is cut off here", 60.0, check=positive)
+    Ts: float = key("s; routing update period (leader's SYNC flood)", 0.5, check=positive)
+    Tc: float = key("s; planning update period, must not exceed Tp", 0.5, check=positive)
+    Tp: float = key("s; planning horizon", 2.0, check=positive)
+    beacon_period: float = key(
+        "s; period of each robot's neighbour beacon (layer and neighbour count)",
+        0.5, check=positive)
+    sample_step: float = key(
+        "s; step of the trace samples in trajectories.csv and of every metric",
+        0.05, check=in_range(0.0, 0.05))
+    linger: float = key(
+        "s; simulated after every robot has arrived and stopped, then the run ends",
+        1.0, check=non_negative)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The per-robot physical parameters; `robot_defaults` and each robot entry."""
+
+    radius: float = key("m; safety disc R_n", 0.15, check=positive)
+    comm_range: float = key("m; radio range Rbar_n, must exceed every radius sum", 3.0,
+                            check=positive)
+    sensor_range: float = key("m; range of the on-board detection sensors", 1.5,
+                              check=positive)
+    max_speed: float = key("m/s; u_max", 1.0, check=positive)
+    max_accel: float = key("m/s^2; a_max", 1.0, check=positive)
+    clock_offset: float = key(
+        "s; the robot's local clock reads sim time * (1 + clock_drift) + clock_offset; "
+        "its periodic activities fire at local times", 0.0)
+    clock_drift: float = key("dimensionless rate error of the robot's clock (1e-4 = 100 ppm)",
+                             0.0, check=lambda x: None if abs(x) < 0.01
+                             else "expected |drift| < 0.01")
+
+
+@dataclass(frozen=True)
+class Robot:
+    id: RobotId = key("integer or string, unique; all ids of one type", required=True)
+    start: Vec2 = key("m; [x, y] at t = 0 (at rest)", required=True)
+    goal: Vec2 = key("m; [x, y] to reach", required=True)
+    params: RobotParams = field(default_factory=RobotParams)
+
+
+@dataclass(frozen=True)
+class ConstantDelay:
+    model = "constant"
+    value: float = key("s; every delivery takes this long", 0.002, check=non_negative)
+
+
+@dataclass(frozen=True)
+class UniformDelay:
+    model = "uniform"
+    low: float = key("s; shortest delay", required=True, check=non_negative)
+    high: float = key("s; longest delay, at least low", required=True, check=non_negative)
+
+
+@dataclass(frozen=True)
+class DistanceDelay:
+    model = "distance"
+    base: float = key("s; fixed part of the delay", 0.001, check=non_negative)
+    per_meter: float = key("s/m; added per metre between sender and receiver", 0.0,
+                           check=non_negative)
+
+
+DELAY_MODELS = {cls.model: cls for cls in (ConstantDelay, UniformDelay, DistanceDelay)}
+DelayModel = Union[ConstantDelay, UniformDelay, DistanceDelay]
+
+
+@dataclass(frozen=True)
+class RadioConfig:
+    delay: DelayModel = key(
+        "delivery delay model: {model: constant, value} | {model: uniform, low, high} | "
+        "{model: distance, base, per_meter}", ConstantDelay())
+    loss: float = key("probability that one receiver misses one message", 0.0,
+                      check=probability)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    knots: int = key("number of equal B-spline segments over Tp", 4, check=at_least(1))
+    compute_time: float = key("s; modelled time one solve takes", 0.0, check=non_negative)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str = key("short name used in output folders", required=True)
+    robots: tuple[Robot, ...] = key(f"list of 1 to {MAX_ROBOTS} robot entries", required=True)
+    leader: RobotId = key("id of the leader robot (layer 0, network gateway)", required=True)
+    description: str = key("free text", "")
+    seed: int = key("master seed; every random stream is derived from it", 0,
+                    check=non_negative)
+    algorithm: str = key(" | ".join(ALGORITHMS), "adaptive")
+    time: TimeConfig = field(default_factory=TimeConfig)
+    robot_defaults: RobotParams = field(default_factory=RobotParams)
+    radio: RadioConfig = field(default_factory=RadioConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    goal_tolerance: float = key("m; a robot has arrived within this distance of its goal",
+                                0.05, check=positive)
+    source: str = field(default="<dict>", compare=False,
+                        metadata={"doc": None, "internal": True})
+
+    @property
+    def ids(self) -> tuple[RobotId, ...]:
+        return tuple(r.id for r in self.robots)
+
+    @property
+    def leader_index(self) -> int:
+        return self.ids.index(self.leader)
+

@@ -1,0 +1,132 @@
+"""What a run leaves behind: sampled robot states and every message.
+
+Plain data, filled by the world and read by the metrics and the report. A
+Trace can also be built by hand, which is how the metric tests work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+NO_LAYER = -1   # no routing state (yet)
+NO_ACCESS = -1  # no access robot
+
+
+class MessageLog:
+    """Every broadcast, stored as one record with arrays for its receivers.
+
+    One record per broadcast keeps the radio's hot path to a single append;
+    ``rows`` expands the records into one row per (message, receiver).
+    """
+
+    def __init__(self):
+        self._t: list[float] = []
+        self._src: list[int] = []
+        self._kind: list[str] = []
+        self._receivers: list[np.ndarray] = []
+        self._delays: list = []
+        self._lost: list = []
+
+    def record(self, t: float, src: int, kind: str, receivers: np.ndarray, delays, lost) -> None:
+        self._t.append(t)
+        self._src.append(src)
+        self._kind.append(kind)
+        self._receivers.append(receivers)
+        self._delays.append(delays)
+        self._lost.append(lost)
+
+    def __len__(self) -> int:
+        return len(self._t)
+
+    def rows(self):
+        """(id, t_send, t_deliver, kind, src, dst, lost) per receiver; a broadcast
+        that nobody was in range of yields one row with dst None."""
+        for m, (t, src, kind, rec, delays, lost) in enumerate(zip(
+                self._t, self._src, self._kind, self._receivers, self._delays, self._lost)):
+            if len(rec) == 0:
+                yield m, t, None, kind, src, None, False
+                continue
+            d = np.broadcast_to(np.asarray(delays, dtype=float), rec.shape)
+            lo = np.zeros(rec.shape, bool) if lost is None else lost
+            for j, dj, lj in zip(rec.tolist(), d.tolist(), lo.tolist()):
+                yield m, t, t + dj, kind, src, j, lj
+
+    def counts(self, t_end: float) -> dict[str, dict[str, int]]:
+        """Per kind: broadcasts sent, receptions delivered by t_end, lost, and
+        still in flight at t_end."""
+        out: dict[str, dict[str, int]] = {}
+        for t, kind, rec, delays, lost in zip(self._t, self._kind, self._receivers,
+                                              self._delays, self._lost):
+            c = out.setdefault(kind, {"sent": 0, "delivered": 0, "lost": 0, "in_flight": 0})
+            c["sent"] += 1
+            if len(rec) == 0:
+                continue
+            arrive = t + np.broadcast_to(np.asarray(delays, dtype=float), rec.shape)
+            ok = np.ones(rec.shape, bool) if lost is None else ~lost
+            c["lost"] += int(len(rec) - ok.sum())
+            c["delivered"] += int(np.count_nonzero(ok & (arrive <= t_end)))
+            c["in_flight"] += int(np.count_nonzero(ok & (arrive > t_end)))
+        return dict(sorted(out.items()))
+
+
+@dataclass
+class Trace:
+    """Samples of every robot at times ``t`` (K,), indices into ``ids``.
+
+    ``pos``, ``vel``, ``acc``: (K, N, 2); ``layer``, ``access``: (K, N) ints,
+    NO_LAYER / NO_ACCESS where unknown; ``leader``: (K,) index of the leader.
+    The per-robot constants the metrics need travel with the samples.
+    """
+
+    ids: tuple
+    t: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    layer: np.ndarray
+    access: np.ndarray
+    leader: np.ndarray
+    goal: np.ndarray        # (N, 2)
+    radius: np.ndarray      # (N,)
+    comm_range: np.ndarray  # (N,)
+    max_speed: np.ndarray   # (N,)
+    max_accel: np.ndarray   # (N,)
+    goal_tolerance: float
+    t_max: float
+    messages: MessageLog = field(default_factory=MessageLog)
+
+    @property
+    def t_end(self) -> float:
+        return float(self.t[-1])
+
+
+class TraceRecorder:
+    """Collects samples during a run and freezes them into a Trace."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self._t: list[float] = []
+        self._pos: list[np.ndarray] = []
+        self._vel: list[np.ndarray] = []
+        self._acc: list[np.ndarray] = []
+        self._layer: list[np.ndarray] = []
+        self._access: list[np.ndarray] = []
+        self._leader: list[int] = []
+        self.messages = MessageLog()
+
+    def sample(self, t, pos, vel, acc, layer, access, leader: int) -> None:
+        self._t.append(t)
+        self._pos.append(np.array(pos))
+        self._vel.append(np.array(vel))
+        self._acc.append(np.array(acc))
+        self._layer.append(np.array(layer, dtype=np.int64))
+        self._access.append(np.array(access, dtype=np.int64))
+        self._leader.append(leader)
+
+    def freeze(self, **constants) -> Trace:
+        return Trace(t=np.array(self._t), pos=np.stack(self._pos), vel=np.stack(self._vel),
+                     acc=np.stack(self._acc), layer=np.stack(self._layer),
+                     access=np.stack(self._access), leader=np.array(self._leader),
+                     messages=self.messages, **constants)

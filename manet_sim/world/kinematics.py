@@ -1,0 +1,63 @@
+"""Where every robot is at the current simulated time.
+
+Each robot follows a Trajectory; the segment in force for every robot is kept
+in arrays so that the positions of the whole team at any instant are one
+vectorised polynomial evaluation. Segment changes are scheduled as single
+timeouts with a callback; a newer trajectory for the same robot makes the
+older callbacks stale (generation counter) instead of cancelling events.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import simpy
+
+from ..core.trajectory import Trajectory
+
+
+class Kinematics:
+    def __init__(self, env: simpy.Environment, n: int):
+        self.env = env
+        self.t0 = np.zeros(n)
+        self.coefs = np.zeros((n, 4, 2))
+        self.trajectory: list[Trajectory | None] = [None] * n
+        self._generation = [0] * n
+        self._version = 0
+        self._cached_at: tuple[float, int] | None = None
+        self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def follow(self, i: int, trajectory: Trajectory) -> None:
+        """Robot i follows ``trajectory`` from now on."""
+        self._generation[i] += 1
+        self.trajectory[i] = trajectory
+        self._install(i, self._generation[i], self.env.now)
+
+    def _install(self, i: int, generation: int, at: float) -> None:
+        if generation != self._generation[i]:
+            return  # superseded by a newer trajectory
+        t0, t1, coefs = self.trajectory[i].segment(at)
+        self.t0[i] = t0
+        self.coefs[i] = coefs
+        self._version += 1
+        if t1 < np.inf:
+            ev = self.env.timeout(t1 - self.env.now)
+            ev.callbacks.append(lambda _ev: self._install(i, generation, t1))
+
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities, accelerations of all robots now: (N, 2) each.
+
+        The result is cached until time moves or a trajectory changes; callers
+        must not modify it.
+        """
+        key = (self.env.now, self._version)
+        if key != self._cached_at:
+            tau = (self.env.now - self.t0)[:, None]
+            c = self.coefs
+            p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
+            v = c[:, 1] + tau * (2 * c[:, 2] + 3 * tau * c[:, 3])
+            a = 2 * c[:, 2] + 6 * tau * c[:, 3]
+            self._cached_at, self._cached = key, (p, v, a)
+        return self._cached
+
+    def positions(self) -> np.ndarray:
+        return self.state()[0]

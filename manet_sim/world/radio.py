@@ -1,0 +1,97 @@
+"""The radio medium: range-gated broadcast with delay and loss (SPEC §2).
+
+A broadcast by robot s at time t reaches every other robot j with
+|p_s(t) - p_j(t)| <= min(Rbar_s, Rbar_j), the range being checked once, at
+send time. Each receiver independently loses the message with probability
+``loss``; the others get it after a delay drawn from the delay model. Delay
+and loss draw from their own seeded streams.
+
+Every delivery is one SimPy timeout with one callback (no process per
+message). SimPy orders equal-time events by creation, so two messages with
+equal delay on one link arrive in the order they were sent.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import simpy
+
+from ..core.geometry import in_range, squared_distances
+from ..core.streams import stream
+from ..scenario.model import ConstantDelay, DelayModel, DistanceDelay, UniformDelay
+from ..trace import MessageLog
+from .kinematics import Kinematics
+
+Handler = Callable[[object], None]
+
+
+def delay_sampler(model: DelayModel, rng: np.random.Generator) -> Callable[[np.ndarray], np.ndarray | float]:
+    """A function from squared link lengths to delivery delays."""
+    if isinstance(model, ConstantDelay):
+        value = float(model.value)
+        return lambda d2: value
+    if isinstance(model, UniformDelay):
+        low, high = float(model.low), float(model.high)
+        if low == high:
+            return lambda d2: low
+        return lambda d2: rng.uniform(low, high, len(d2))
+    if isinstance(model, DistanceDelay):
+        base, per_m = float(model.base), float(model.per_meter)
+        return lambda d2: base + per_m * np.sqrt(d2)
+    raise TypeError(f"unknown delay model {model!r}")
+
+
+class Radio:
+    def __init__(self, env: simpy.Environment, kinematics: Kinematics, comm_range: np.ndarray,
+                 delay: DelayModel, loss: float, seed: int, log: MessageLog):
+        self.env = env
+        self.kinematics = kinematics
+        self.comm_range = np.asarray(comm_range, dtype=float)
+        n = len(self.comm_range)
+        self._uniform_range = bool(np.all(self.comm_range == self.comm_range[0]))
+        self._delay = delay_sampler(delay, stream(seed, "radio.delay"))
+        self._loss = float(loss)
+        self._loss_rng = stream(seed, "radio.loss")
+        self._handlers: list[Handler | None] = [None] * n
+        self.log = log
+
+    def attach(self, i: int, handler: Handler) -> None:
+        """``handler(message)`` is called at every delivery to robot i."""
+        self._handlers[i] = handler
+
+    def receivers(self, sender: int) -> tuple[np.ndarray, np.ndarray]:
+        """Robots in range of ``sender`` now, and their squared distances."""
+        d2 = squared_distances(self.kinematics.positions(), sender)
+        if self._uniform_range:
+            mask = in_range(d2, self.comm_range[0], self.comm_range[0])
+        else:
+            mask = in_range(d2, self.comm_range, self.comm_range[sender])
+        mask[sender] = False
+        idx = np.flatnonzero(mask)
+        return idx, d2[idx]
+
+    def broadcast(self, sender: int, message) -> None:
+        receivers, d2 = self.receivers(sender)
+        delays = self._delay(d2)
+        lost = None
+        if self._loss > 0 and len(receivers):
+            lost = self._loss_rng.random(len(receivers)) < self._loss
+        self.log.record(self.env.now, sender, message.KIND, receivers, delays, lost)
+        if len(receivers) == 0:
+            return
+        timeout, deliver = self.env.timeout, self._deliver
+        if np.ndim(delays) == 0:
+            delays = np.full(len(receivers), delays)
+        if lost is not None:
+            keep = ~lost
+            receivers, delays = receivers[keep], delays[keep]
+        for j, d in zip(receivers.tolist(), delays.tolist()):
+            timeout(d, (j, message)).callbacks.append(deliver)
+
+    def _deliver(self, event) -> None:
+        j, message = event._value
+        handler = self._handlers[j]
+        if handler is not None:
+            handler(message)
