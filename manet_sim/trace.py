@@ -22,29 +22,19 @@ class MessageLog:
     """
 
     def __init__(self):
-        self._t: list[float] = []
-        self._src: list[int] = []
-        self._kind: list[str] = []
-        self._receivers: list[np.ndarray] = []
-        self._delays: list = []
-        self._lost: list = []
+        # (t_send, src, kind, receivers, delays (scalar or per receiver), lost mask or None)
+        self._records: list[tuple] = []
 
     def record(self, t: float, src: int, kind: str, receivers: np.ndarray, delays, lost) -> None:
-        self._t.append(t)
-        self._src.append(src)
-        self._kind.append(kind)
-        self._receivers.append(receivers)
-        self._delays.append(delays)
-        self._lost.append(lost)
+        self._records.append((t, src, kind, receivers, delays, lost))
 
     def __len__(self) -> int:
-        return len(self._t)
+        return len(self._records)
 
     def rows(self):
         """(id, t_send, t_deliver, kind, src, dst, lost) per receiver; a broadcast
         that nobody was in range of yields one row with dst None."""
-        for m, (t, src, kind, rec, delays, lost) in enumerate(zip(
-                self._t, self._src, self._kind, self._receivers, self._delays, self._lost)):
+        for m, (t, src, kind, rec, delays, lost) in enumerate(self._records):
             if len(rec) == 0:
                 yield m, t, None, kind, src, None, False
                 continue
@@ -57,8 +47,7 @@ class MessageLog:
         """Per kind: broadcasts sent, receptions delivered by t_end, lost, and
         still in flight at t_end."""
         out: dict[str, dict[str, int]] = {}
-        for t, kind, rec, delays, lost in zip(self._t, self._kind, self._receivers,
-                                              self._delays, self._lost):
+        for t, _, kind, rec, delays, lost in self._records:
             c = out.setdefault(kind, {"sent": 0, "delivered": 0, "lost": 0, "in_flight": 0})
             c["sent"] += 1
             if len(rec) == 0:

@@ -16,7 +16,7 @@ from os import PathLike
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .errors import Path, Problem, ScenarioError
+from .errors import Path, Problem, ScenarioError, dotted
 from .model import (
     ALGORITHMS,
     DELAY_MODELS,
@@ -88,6 +88,12 @@ class _Reader:
 
     def fail(self, path: Path, message: str, *, at_key: bool = False) -> None:
         self.problems.append(self.doc.problem(path, message, at_key=at_key))
+
+    def missing(self, path: Path, name: str) -> None:
+        """A required key is absent: name it, locate its parent mapping."""
+        line, col = self.doc.where(path, at_key=True)
+        self.problems.append(Problem(self.doc.source, line, col, dotted(path + (name,)),
+                                     "missing required key"))
 
     # --- scalars ----------------------------------------------------------
 
@@ -191,7 +197,7 @@ class _Reader:
                     continue
                 values[f.name] = got
             elif f.metadata.get("required"):
-                self.fail(path, f"missing required key '{f.name}'", at_key=True)
+                self.missing(path, f.name)
                 ok = False
             elif defaults is not None:
                 values[f.name] = getattr(defaults, f.name)
@@ -268,13 +274,13 @@ class _Reader:
                     self.fail((f.name,), f"{check(got)}, got {describe(got)}")
                     values[f.name] = None
             elif f.metadata.get("required"):
-                self.fail((), f"missing required key '{f.name}'")
+                self.missing((), f.name)
                 values[f.name] = None
         if "robots" in data:
             values["robots"] = self.robots(data["robots"], ("robots",),
                                            values.get("robot_defaults"))
         else:
-            self.fail((), "missing required key 'robots'")
+            self.missing((), "robots")
         algorithm = values.get("algorithm")
         if algorithm is not None and algorithm not in ALGORITHMS:
             self.fail(("algorithm",), f"expected one of {', '.join(ALGORITHMS)}, "

@@ -22,6 +22,8 @@ class Kinematics:
         self.coefs = np.zeros((n, 4, 2))
         self.trajectory: list[Trajectory | None] = [None] * n
         self._generation = [0] * n
+        self._moving = [False] * n
+        self._n_moving = 0
         self._version = 0
         self._cached_at: tuple[float, int] | None = None
         self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -38,10 +40,19 @@ class Kinematics:
         t0, t1, coefs = self.trajectory[i].segment(at)
         self.t0[i] = t0
         self.coefs[i] = coefs
+        moving = bool(np.any(coefs[1:]))
+        self._n_moving += moving - self._moving[i]
+        self._moving[i] = moving
         self._version += 1
         if t1 < np.inf:
             ev = self.env.timeout(t1 - self.env.now)
             ev.callbacks.append(lambda _ev: self._install(i, generation, t1))
+
+    def epoch(self):
+        """A key that changes whenever any robot's position may have changed:
+        the trajectory version alone while the whole team stands still, the
+        version and the time while anyone moves."""
+        return self._version if self._n_moving == 0 else (self._version, self.env.now)
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities, accelerations of all robots now: (N, 2) each.

@@ -7,7 +7,9 @@ send time. Each receiver independently loses the message with probability
 and loss draw from their own seeded streams.
 
 Every delivery is one SimPy timeout with one callback (no process per
-message). SimPy orders equal-time events by creation, so two messages with
+message). The in-range set of a sender is computed by one vectorised
+distance computation and reused only while the kinematics' epoch is
+unchanged, that is while provably no robot has moved. SimPy orders equal-time events by creation, so two messages with
 equal delay on one link arrive in the order they were sent.
 """
 
@@ -55,14 +57,20 @@ class Radio:
         self._loss = float(loss)
         self._loss_rng = stream(seed, "radio.loss")
         self._handlers: list[Handler | None] = [None] * n
+        self._in_range: list[tuple | None] = [None] * n  # per sender: (epoch, idx, list, d2)
         self.log = log
 
     def attach(self, i: int, handler: Handler) -> None:
         """``handler(message)`` is called at every delivery to robot i."""
         self._handlers[i] = handler
 
-    def receivers(self, sender: int) -> tuple[np.ndarray, np.ndarray]:
-        """Robots in range of ``sender`` now, and their squared distances."""
+    def receivers(self, sender: int) -> tuple[np.ndarray, list[int], np.ndarray]:
+        """Robots in range of ``sender`` now (as an array and a list) and their
+        squared distances."""
+        epoch = self.kinematics.epoch()
+        cached = self._in_range[sender]
+        if cached is not None and cached[0] == epoch:
+            return cached[1], cached[2], cached[3]
         d2 = squared_distances(self.kinematics.positions(), sender)
         if self._uniform_range:
             mask = in_range(d2, self.comm_range[0], self.comm_range[0])
@@ -70,25 +78,32 @@ class Radio:
             mask = in_range(d2, self.comm_range, self.comm_range[sender])
         mask[sender] = False
         idx = np.flatnonzero(mask)
-        return idx, d2[idx]
+        idx.setflags(write=False)  # shared by the log records
+        result = (idx, idx.tolist(), d2[idx])
+        self._in_range[sender] = (epoch, *result)
+        return result
 
     def broadcast(self, sender: int, message) -> None:
-        receivers, d2 = self.receivers(sender)
+        receivers, targets, d2 = self.receivers(sender)
         delays = self._delay(d2)
         lost = None
-        if self._loss > 0 and len(receivers):
-            lost = self._loss_rng.random(len(receivers)) < self._loss
+        if self._loss > 0 and targets:
+            lost = self._loss_rng.random(len(targets)) < self._loss
         self.log.record(self.env.now, sender, message.KIND, receivers, delays, lost)
-        if len(receivers) == 0:
+        if not targets:
             return
         timeout, deliver = self.env.timeout, self._deliver
-        if np.ndim(delays) == 0:
-            delays = np.full(len(receivers), delays)
         if lost is not None:
             keep = ~lost
-            receivers, delays = receivers[keep], delays[keep]
-        for j, d in zip(receivers.tolist(), delays.tolist()):
-            timeout(d, (j, message)).callbacks.append(deliver)
+            targets = receivers[keep].tolist()
+            if np.ndim(delays):
+                delays = delays[keep]
+        if np.ndim(delays) == 0:
+            for j in targets:
+                timeout(delays, (j, message)).callbacks.append(deliver)
+        else:
+            for j, d in zip(targets, delays.tolist()):
+                timeout(d, (j, message)).callbacks.append(deliver)
 
     def _deliver(self, event) -> None:
         j, message = event._value

@@ -1,0 +1,115 @@
+"""`manet-sim run` and `validate`: files written, exit statuses, safety of
+existing output, determinism of the whole trace."""
+
+import csv
+import json
+
+import pytest
+
+from manet_sim.cli import main
+
+from conftest import PAPER_4, SMALL
+
+SUMMARY_KEYS = {"scenario", "algorithm", "seed", "feasible", "travel_time_s", "comm_failure_pct",
+                "routing_failure_pct", "min_distance_m", "collisions", "messages_sent",
+                "messages_delivered", "solver", "robots"}
+OUTPUTS = ("summary.json", "trajectories.csv", "messages.csv")
+
+
+def run(args, capsys):
+    code = main(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_run_writes_the_trace_and_summary(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, stdout, _ = run(["run", str(PAPER_4), "--algorithm", "direct", "--out", str(out)], capsys)
+    assert code == 0 and "travel time" in stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(summary)
+    assert summary["algorithm"] == "direct" and summary["scenario"] == "paper-4-robots"
+    assert set(summary["solver"]) >= {"solves", "median_ms", "p90_ms", "failures"}
+    assert [r["id"] for r in summary["robots"]] == [1, 2, 3, 4]
+    # direct ignores the others: robots 1 and 2 collide where they cross
+    assert summary["collisions"] == 1 and summary["feasible"] is False
+    assert summary["travel_time_s"] == pytest.approx(8.2462 + 1.0 - (2 * 0.05) ** 0.5, abs=2e-3)
+
+    rows = list(csv.DictReader((out / "trajectories.csv").open()))
+    assert list(rows[0]) == ["t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access"]
+    times = sorted({float(r["t"]) for r in rows})
+    assert len(rows) == 4 * len(times)
+    assert max(b - a for a, b in zip(times, times[1:])) <= 0.05 + 1e-9
+    msgs = list(csv.DictReader((out / "messages.csv").open()))
+    assert {"t_send", "t_deliver", "kind", "src", "dst"} <= set(msgs[0])
+    delivered = [m for m in msgs if m["status"] == "delivered"]
+    assert len(delivered) == summary["messages_delivered"] > 0
+    assert all(float(m["t_deliver"]) - float(m["t_send"]) == pytest.approx(0.002) for m in delivered)
+
+
+def test_json_prints_the_summary_alone(tmp_path, capsys):
+    code, stdout, _ = run(["run", str(PAPER_4), "--algorithm", "direct", "--seed", "5",
+                           "--out", str(tmp_path / "o"), "--json"], capsys)
+    assert code == 0
+    summary = json.loads(stdout)
+    assert summary["seed"] == 5 and SUMMARY_KEYS <= set(summary)
+    assert summary == json.loads((tmp_path / "o" / "summary.json").read_text())
+
+
+def test_existing_results_are_never_overwritten_without_force(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "summary.json").write_text("precious")
+    code, _, err = run(["run", str(PAPER_4), "--algorithm", "direct", "--out", str(out)], capsys)
+    assert code == 2 and "--force" in err and len(err.strip().splitlines()) == 1
+    assert (out / "summary.json").read_text() == "precious"
+    code, _, _ = run(["run", str(PAPER_4), "--algorithm", "direct", "--out", str(out), "--force"], capsys)
+    assert code == 0 and json.loads((out / "summary.json").read_text())["algorithm"] == "direct"
+
+
+def test_out_that_is_a_file_or_unwritable_is_one_clear_line(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = run(["run", str(PAPER_4), "--algorithm", "direct", "--out", str(f)], capsys)
+    assert code == 2 and "not a folder" in err and f.read_text() == "x"
+    code, _, err = run(["run", str(PAPER_4), "--algorithm", "direct", "--out", str(f / "sub")], capsys)
+    assert code == 2 and "cannot create folder" in err
+
+
+def test_default_output_folder_is_new_under_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    for expected in ("paper-4-robots-direct-seed1", "paper-4-robots-direct-seed1-2"):
+        code, stdout, _ = run(["run", str(PAPER_4), "--algorithm", "direct"], capsys)
+        assert code == 0 and (tmp_path / "runs" / expected / "summary.json").is_file()
+
+
+def test_unavailable_algorithm_is_a_usage_error(tmp_path, capsys):
+    code, _, err = run(["run", str(PAPER_4), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and "algorithm: 'adaptive'" in err and "Traceback" not in err
+
+
+def test_bad_usage_exits_2(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(PAPER_4), "--seed", "-3"])
+    assert info.value.code == 2
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(PAPER_4), "--algorithm", "teleport"])
+    assert info.value.code == 2
+
+
+def test_validate(capsys):
+    code, stdout, _ = run(["validate", str(PAPER_4)], capsys)
+    assert code == 0 and "ok (4 robots" in stdout
+
+
+def test_same_seed_same_bytes_other_seed_other_messages(tmp_path, write, capsys):
+    path = write(SMALL)  # uniform delays and 10 % loss
+    dirs = {}
+    for label, seed in (("a", "3"), ("b", "3"), ("c", "4")):
+        dirs[label] = tmp_path / label
+        assert run(["run", str(path), "--seed", seed, "--out", str(dirs[label])], capsys)[0] == 0
+    for name in OUTPUTS:
+        assert (dirs["a"] / name).read_bytes() == (dirs["b"] / name).read_bytes(), name
+    assert (dirs["a"] / "messages.csv").read_bytes() != (dirs["c"] / "messages.csv").read_bytes()
+    statuses = {row["status"] for row in csv.DictReader((dirs["a"] / "messages.csv").open())}
+    assert {"delivered", "lost"} <= statuses
