@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from manet_sim import ScenarioError, load_scenario
 from manet_sim.cli import main
@@ -139,3 +140,29 @@ def test_recursive_alias_and_huge_team_are_refused(write):
     robots = "".join(f"  - {{id: {i}, start: [{i}.0, 0.0], goal: [{i}.0, 5.0]}}\n" for i in range(10_001))
     with pytest.raises(ScenarioError, match="at most 10000 robots"):
         load_scenario(write("name: t\nleader: 0\nrobots:\n" + robots))
+
+
+leaf = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30), st.floats(allow_nan=True),
+                 st.text(max_size=8))
+junk = st.recursive(leaf, lambda inner: st.one_of(st.lists(inner, max_size=4),
+                                                  st.dictionaries(st.text(max_size=6), inner, max_size=4)),
+                    max_leaves=12)
+PATHS = [("name",), ("leader",), ("seed",), ("time",), ("time", "Tc"), ("robots",), ("robots", 0),
+         ("robots", 1, "start"), ("robots", 0, "radius"), ("radio", "delay"), ("radio", "loss"),
+         ("robot_defaults",), ("planner", "knots"), ("goal_tolerance",)]
+
+
+@settings(max_examples=150, deadline=None)
+@given(path=st.sampled_from(PATHS), value=junk)
+def test_any_value_anywhere_is_accepted_or_refused_cleanly(path, value):
+    doc = {"name": "f", "leader": 1, "time": {"Tc": 0.5}, "radio": {"loss": 0.0},
+           "planner": {"knots": 4},
+           "robots": [{"id": 1, "start": [0, 0], "goal": [1, 0]}, {"id": 2, "start": [0, 1], "goal": [1, 1]}]}
+    target = doc
+    for part in path[:-1]:
+        target = target[part]
+    target[path[-1]] = value
+    try:
+        load_scenario(doc)
+    except ScenarioError as exc:
+        assert all(p.key and p.message for p in exc.problems)
