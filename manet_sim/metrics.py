@@ -13,7 +13,7 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .core.geometry import in_range
+from .checks import layer_stretch, unit_disk_graph
 from .trace import NO_ACCESS, NO_LAYER, Trace
 
 LIMIT_SLACK = 1e-6  # relative slack when checking speeds and accelerations
@@ -58,32 +58,27 @@ def disconnected(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray:
     samples = np.arange(len(trace.t)) if samples is None else samples
     n = len(trace.ids)
     out = np.zeros((len(samples), n), dtype=bool)
-    r_max = float(trace.comm_range.max())
     for row, k in enumerate(samples):
-        p = trace.pos[k]
-        pairs = cKDTree(p).query_pairs(r_max * (1 + 1e-9), output_type="ndarray")
-        if len(pairs):
-            i, j = pairs[:, 0], pairs[:, 1]
-            d = p[i] - p[j]
-            keep = in_range(d[:, 0] ** 2 + d[:, 1] ** 2, trace.comm_range[i], trace.comm_range[j])
-            pairs = pairs[keep]
-        graph = nx.Graph()
-        graph.add_nodes_from(range(n))
-        graph.add_edges_from(pairs.tolist())
-        reached = nx.node_connected_component(graph, int(trace.leader[k]))
+        leader = int(trace.leader[k])
+        if not trace.alive[k, leader]:
+            out[row] = True
+            continue
+        reached = nx.node_connected_component(unit_disk_graph(trace, k), leader)
         out[row] = [i not in reached for i in range(n)]
     return out
 
 
 def broken_chains(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray | None:
-    """(K', N) bool: the robot's own access chain does not lead to the leader.
+    """(K', N) bool: the robot's own access chain does not lead to the leader
+    through live robots only.
 
     None when the trace holds no routing state at all.
     """
     samples = np.arange(len(trace.t)) if samples is None else samples
     if np.all(trace.layer[samples] == NO_LAYER):
         return None
-    access = trace.access[samples]
+    alive = trace.alive[samples]
+    access = np.where(alive, trace.access[samples], NO_ACCESS)  # a dead robot relays nothing
     leader = trace.leader[samples][:, None]
     k_n, n = access.shape
     rows = np.arange(k_n)[:, None]
@@ -94,17 +89,21 @@ def broken_chains(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray
             break
         nxt = access[rows, np.where(cur == NO_ACCESS, 0, cur)]
         cur = np.where(moving, nxt, cur)
-    return cur != leader
+    leader_up = alive[np.arange(k_n), leader[:, 0]][:, None]
+    return (cur != leader) | ~leader_up
 
 
-def failure_pct(failed: np.ndarray, leader: np.ndarray) -> tuple[float | None, list[float | None]]:
+def failure_pct(failed: np.ndarray, leader: np.ndarray,
+                alive: np.ndarray | None = None) -> tuple[float | None, list[float | None]]:
     """Mean and per-robot percentage of the samples a robot was failed, not
-    counting the samples in which it was itself the leader."""
+    counting the samples in which it was itself the leader or was down."""
     n = failed.shape[1]
-    not_leader = leader[:, None] != np.arange(n)[None]
+    counted = leader[:, None] != np.arange(n)[None]
+    if alive is not None:
+        counted &= alive
     per: list[float | None] = []
     for i in range(n):
-        m = not_leader[:, i]
+        m = counted[:, i]
         per.append(float(100.0 * failed[m, i].mean()) if m.any() else None)
     vals = [p for p in per if p is not None]
     return (float(np.mean(vals)) if vals else None), per
@@ -146,10 +145,12 @@ def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int,
     arrivals = arrival_times(trace)
     travel = travel_time(arrivals)
     samples = window(trace, travel if travel is not None else trace.t_max)
-    leader = trace.leader[samples]
-    comm, comm_per = failure_pct(disconnected(trace, samples), leader)
+    leader, alive = trace.leader[samples], trace.alive[samples]
+    comm, comm_per = failure_pct(disconnected(trace, samples), leader, alive)
     chains = broken_chains(trace, samples)
-    routing, routing_per = failure_pct(chains, leader) if chains is not None else (None, [None] * len(ids))
+    routing, routing_per = (failure_pct(chains, leader, alive) if chains is not None
+                            else (None, [None] * len(ids)))
+    stretch = layer_stretch(trace, samples) if chains is not None else None
     d_min, pair, t_min, collided = proximity(trace)
     speed = np.linalg.norm(trace.vel, axis=2).max(axis=0)
     accel = np.linalg.norm(trace.acc, axis=2).max(axis=0)
@@ -166,6 +167,7 @@ def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int,
         "travel_time_s": _r(travel),
         "comm_failure_pct": _r(comm, 4),
         "routing_failure_pct": _r(routing, 4),
+        "layer_stretch": stretch,
         "min_distance_m": _r(d_min),
         "min_distance_pair": None if pair is None else [ids[pair[0]], ids[pair[1]]],
         "min_distance_t": _r(t_min),

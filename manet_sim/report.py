@@ -14,7 +14,8 @@ from pathlib import Path
 from .pipeline import Result
 from .trace import NO_ACCESS, NO_LAYER, Trace
 
-TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access")
+TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access",
+                      "update", "alive")
 MESSAGE_COLUMNS = ("id", "t_send", "t_deliver", "kind", "src", "dst", "status")
 
 
@@ -42,11 +43,13 @@ def trajectories_csv(trace: Trace) -> str:
     for k, t in enumerate(trace.t.tolist()):
         p, v, a = trace.pos[k].tolist(), trace.vel[k].tolist(), trace.acc[k].tolist()
         layer, access = trace.layer[k].tolist(), trace.access[k].tolist()
+        update, alive = trace.update[k].tolist(), trace.alive[k].tolist()
         for i, rid in enumerate(ids):
             lay = "" if layer[i] == NO_LAYER else str(layer[i])
             acc = "" if access[i] == NO_ACCESS else ids[access[i]]
+            upd = "" if update[i] < 0 else str(update[i])
             lines.append(f"{t:.6f},{rid},{p[i][0]:.6f},{p[i][1]:.6f},{v[i][0]:.6f},{v[i][1]:.6f},"
-                         f"{a[i][0]:.6f},{a[i][1]:.6f},{lay},{acc}")
+                         f"{a[i][0]:.6f},{a[i][1]:.6f},{lay},{acc},{upd},{int(alive[i])}")
     return "\n".join(lines) + "\n"
 
 

@@ -24,12 +24,19 @@ class MessageLog:
     def __init__(self):
         # (t_send, src, kind, receivers, delays (scalar or per receiver), lost mask or None)
         self._records: list[tuple] = []
+        self.payloads: list = []  # the message of each record, same order
 
-    def record(self, t: float, src: int, kind: str, receivers: np.ndarray, delays, lost) -> None:
-        self._records.append((t, src, kind, receivers, delays, lost))
+    def record(self, t: float, src: int, message, receivers: np.ndarray, delays, lost) -> None:
+        self._records.append((t, src, message.KIND, receivers, delays, lost))
+        self.payloads.append(message)
 
     def __len__(self) -> int:
         return len(self._records)
+
+    def broadcasts(self):
+        """(id, t_send, src, message) per broadcast, in send order."""
+        for m, ((t, src, *_), message) in enumerate(zip(self._records, self.payloads)):
+            yield m, t, src, message
 
     def rows(self):
         """(id, t_send, t_deliver, kind, src, dst, lost) per receiver; a broadcast
@@ -64,8 +71,11 @@ class MessageLog:
 class Trace:
     """Samples of every robot at times ``t`` (K,), indices into ``ids``.
 
-    ``pos``, ``vel``, ``acc``: (K, N, 2); ``layer``, ``access``: (K, N) ints,
-    NO_LAYER / NO_ACCESS where unknown; ``leader``: (K,) index of the leader.
+    ``pos``, ``vel``, ``acc``: (K, N, 2); ``layer``, ``access``: (K, N) ints
+    (layer N when disconnected, NO_LAYER where a trace has no routing at all,
+    NO_ACCESS for no access robot); ``stamp``: (K, N, 3) routing stamps
+    (term, update, precedence), -1 before any update;
+    ``alive``: (K, N) bools; ``leader``: (K,) index of the acting leader.
     The per-robot constants the metrics need travel with the samples.
     """
 
@@ -76,6 +86,8 @@ class Trace:
     acc: np.ndarray
     layer: np.ndarray
     access: np.ndarray
+    stamp: np.ndarray
+    alive: np.ndarray
     leader: np.ndarray
     goal: np.ndarray        # (N, 2)
     radius: np.ndarray      # (N,)
@@ -90,6 +102,11 @@ class Trace:
     def t_end(self) -> float:
         return float(self.t[-1])
 
+    @property
+    def update(self) -> np.ndarray:
+        """(K, N) the routing update each robot holds (-1 before any)."""
+        return self.stamp[..., 1]
+
 
 class TraceRecorder:
     """Collects samples during a run and freezes them into a Trace."""
@@ -102,20 +119,25 @@ class TraceRecorder:
         self._acc: list[np.ndarray] = []
         self._layer: list[np.ndarray] = []
         self._access: list[np.ndarray] = []
+        self._stamp: list[np.ndarray] = []
+        self._alive: list[np.ndarray] = []
         self._leader: list[int] = []
         self.messages = MessageLog()
 
-    def sample(self, t, pos, vel, acc, layer, access, leader: int) -> None:
+    def sample(self, t, pos, vel, acc, layer, access, stamp, alive, leader: int) -> None:
         self._t.append(t)
         self._pos.append(np.array(pos))
         self._vel.append(np.array(vel))
         self._acc.append(np.array(acc))
         self._layer.append(np.array(layer, dtype=np.int64))
         self._access.append(np.array(access, dtype=np.int64))
+        self._stamp.append(np.array(stamp, dtype=np.int64))
+        self._alive.append(np.array(alive, dtype=bool))
         self._leader.append(leader)
 
     def freeze(self, **constants) -> Trace:
         return Trace(t=np.array(self._t), pos=np.stack(self._pos), vel=np.stack(self._vel),
                      acc=np.stack(self._acc), layer=np.stack(self._layer),
-                     access=np.stack(self._access), leader=np.array(self._leader),
+                     access=np.stack(self._access), stamp=np.stack(self._stamp),
+                     alive=np.stack(self._alive), leader=np.array(self._leader),
                      messages=self.messages, **constants)

@@ -36,7 +36,9 @@ def test_run_writes_the_trace_and_summary(tmp_path, capsys):
     assert summary["travel_time_s"] == pytest.approx(8.2462 + 1.0 - (2 * 0.05) ** 0.5, abs=2e-3)
 
     rows = list(csv.DictReader((out / "trajectories.csv").open()))
-    assert list(rows[0]) == ["t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access"]
+    assert list(rows[0])[:10] == ["t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access"]
+    assert {r["layer"] for r in rows if r["robot"] == "1"} == {"0"}  # the leader
+    assert {r["access"] for r in rows if r["t"] == "0.000000"} == {"", "1", "2"}
     times = sorted({float(r["t"]) for r in rows})
     assert len(rows) == 4 * len(times)
     assert max(b - a for a, b in zip(times, times[1:])) <= 0.05 + 1e-9

@@ -18,6 +18,7 @@ def make_trace(t, pos, goal, *, radius=0.15, comm_range=3.0, leader=0, layer=Non
         vel=np.zeros_like(pos) if vel is None else np.asarray(vel, float), acc=np.zeros_like(pos),
         layer=np.full((k, n), NO_LAYER) if layer is None else np.asarray(layer),
         access=np.full((k, n), NO_ACCESS) if access is None else np.asarray(access),
+        stamp=np.zeros((k, n, 3), int), alive=np.ones((k, n), bool),
         leader=np.full(k, leader), goal=np.asarray(goal, float),
         radius=np.full(n, radius), comm_range=np.full(n, comm_range),
         max_speed=np.full(n, 1.0), max_accel=np.full(n, 1.0),

@@ -60,3 +60,17 @@ def direct_trajectory(start, goal, max_speed: float, max_accel: float, t0: float
     # Land exactly on the goal: rounding would otherwise leave it a hair off.
     coefs[-1, 0] += np.asarray(goal, dtype=float) - traj.end_state()[0]
     return Trajectory(traj.breaks, coefs)
+
+
+def braking_trajectory(position, velocity, max_accel: float, t0: float) -> Trajectory:
+    """Brake along the current heading at ``max_accel`` until at rest."""
+    p = np.asarray(position, dtype=float)
+    v = np.asarray(velocity, dtype=float)
+    speed = float(np.hypot(*v))
+    if speed == 0.0:
+        return resting(p, t0)
+    coefs = np.zeros((1, 4, 2))
+    coefs[0, 0] = p
+    coefs[0, 1] = v
+    coefs[0, 2] = -0.5 * max_accel * v / speed
+    return Trajectory(np.array([t0, t0 + speed / max_accel]), coefs)

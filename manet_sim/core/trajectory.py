@@ -4,7 +4,9 @@ The direct mover, the B-spline planner and the world all speak it. A
 trajectory is a list of breakpoints ``t_0 < t_1 < ... < t_M`` and, for each
 segment, four coefficient vectors ``c_k`` with
 ``p(t) = sum_k c_k (t - t_i)^k`` on ``[t_i, t_{i+1})``. After the last
-breakpoint the robot holds its final position at rest.
+breakpoint the robot holds its final position at rest, and before the first
+one it holds its initial position at rest (so a mission's trajectories can be
+installed before the mission starts).
 """
 
 from __future__ import annotations
@@ -45,9 +47,13 @@ class Trajectory:
     def segment(self, t: float) -> tuple[float, float, np.ndarray]:
         """The segment in force at time t: (start, end, coefs (4, 2)).
 
-        Before the first breakpoint the first segment is extended; from the
-        last breakpoint on, a resting segment to infinity is returned.
+        Before the first breakpoint a resting segment up to it is returned;
+        from the last breakpoint on, a resting segment to infinity.
         """
+        if t < self.breaks[0]:
+            rest = np.zeros((4, 2))
+            rest[0] = self.coefs[0, 0]
+            return float(t), float(self.breaks[0]), rest
         if t >= self.breaks[-1]:
             p, _, _ = self._eval(len(self.coefs) - 1, self.breaks[-1])
             rest = np.zeros((4, 2))
@@ -66,6 +72,8 @@ class Trajectory:
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at time t."""
+        if t < self.breaks[0]:
+            return self.coefs[0, 0].copy(), np.zeros(2), np.zeros(2)
         if t >= self.breaks[-1]:
             p, _, _ = self._eval(len(self.coefs) - 1, self.breaks[-1])
             return p, np.zeros(2), np.zeros(2)
@@ -82,7 +90,9 @@ class Trajectory:
         p = c[:, 0] + tt * (c[:, 1] + tt * (c[:, 2] + tt * c[:, 3]))
         v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
         a = 2 * c[:, 2] + 6 * tt * c[:, 3]
-        after = ts >= self.breaks[-1]
+        before = ts < self.breaks[0]
+        p[before] = self.coefs[0, 0]
+        after = before | (ts >= self.breaks[-1])
         v[after] = 0.0
         a[after] = 0.0
         return p, v, a
@@ -93,3 +103,22 @@ def resting(position, t0: float = 0.0) -> Trajectory:
     c = np.zeros((1, 4, 2))
     c[0, 0] = position
     return Trajectory(np.array([t0, t0 + 1.0]), c)
+
+
+def then(first: Trajectory, second: Trajectory) -> Trajectory:
+    """``first``, then ``second`` from its start on; a rest fills any gap.
+
+    ``second`` must start where and when (or after) ``first`` ends at rest.
+    """
+    if second.t_start < first.t_end - 1e-12:
+        raise ValueError("the second trajectory starts before the first ends")
+    parts_b = [first.breaks]
+    parts_c = [first.coefs]
+    if second.t_start > first.t_end + 1e-12:
+        gap = np.zeros((1, 4, 2))
+        gap[0, 0] = first.end_state()[0]
+        parts_b.append(np.array([second.t_start]))
+        parts_c.append(gap)
+    parts_b.append(second.breaks[1:])
+    parts_c.append(second.coefs)
+    return Trajectory(np.concatenate(parts_b), np.concatenate(parts_c))

@@ -20,8 +20,10 @@ from .errors import Path, Problem, ScenarioError, dotted
 from .model import (
     ALGORITHMS,
     DELAY_MODELS,
+    EVENT_ACTIONS,
     MAX_ROBOTS,
     DelayModel,
+    Event,
     Robot,
     RobotId,
     RobotParams,
@@ -256,6 +258,31 @@ class _Reader:
             seen.setdefault(r.id, i)
         return tuple(out)
 
+    def events(self, value, path: Path):
+        if not isinstance(value, list):
+            self.fail(path, f"expected a list of events, got {describe(value)}")
+            return None
+        out = []
+        for i, entry in enumerate(value):
+            here = path + (i,)
+            if self.mapping(entry, here, ["t", *EVENT_ACTIONS]) is None:
+                continue
+            actions = [a for a in EVENT_ACTIONS if a in entry]
+            if len(actions) != 1:
+                self.fail(here, f"expected 't' and exactly one of {', '.join(EVENT_ACTIONS)}, "
+                          f"got {len(actions)} of them", at_key=True)
+                continue
+            if "t" not in entry:
+                self.missing(here, "t")
+                continue
+            t = self.number(entry["t"], here + ("t",))
+            rid = self.robot_id(entry[actions[0]], here + (actions[0],))
+            if t is not None and t < 0:
+                self.fail(here + ("t",), f"expected a time >= 0, got {t:g}")
+            elif t is not None and rid is not None:
+                out.append(Event(t, actions[0], rid))
+        return tuple(out) if len(out) == len(value) else None
+
     def scenario(self) -> Scenario | None:
         data = self.doc.data
         top = [f.name for f in fields(Scenario) if not f.metadata.get("internal")]
@@ -264,7 +291,7 @@ class _Reader:
         hints = typing.get_type_hints(Scenario)
         values: dict = {"source": self.doc.source}
         for f in fields(Scenario):
-            if f.metadata.get("internal") or f.name == "robots":
+            if f.metadata.get("internal") or f.name in ("robots", "events"):
                 continue
             if f.name in data:
                 values[f.name] = self.value(hints[f.name], data[f.name], (f.name,))
@@ -281,17 +308,29 @@ class _Reader:
                                            values.get("robot_defaults"))
         else:
             self.missing((), "robots")
+        if "events" in data:
+            values["events"] = self.events(data["events"], ("events",))
         algorithm = values.get("algorithm")
         if algorithm is not None and algorithm not in ALGORITHMS:
             self.fail(("algorithm",), f"expected one of {', '.join(ALGORITHMS)}, "
                       f"got {describe(algorithm)}")
         robots, leader = values.get("robots"), values.get("leader")
-        if robots and leader is not None and leader not in [r.id for r in robots]:
-            ids = ", ".join(repr(r.id) for r in robots[:8]) + (" ..." if len(robots) > 8 else "")
-            self.fail(("leader",), f"expected the id of a robot ({ids}), got {leader!r}")
+        if robots:
+            ids = {r.id for r in robots}
+            if leader is not None and leader not in ids:
+                self.fail(("leader",), f"expected the id of a robot ({_some_ids(robots)}), "
+                          f"got {leader!r}")
+            for i, ev in enumerate(values.get("events") or ()):
+                if ev.robot not in ids:
+                    self.fail(("events", i, ev.action), f"expected the id of a robot "
+                              f"({_some_ids(robots)}), got {ev.robot!r}")
         if self.problems:
             return None
         return Scenario(**values)
+
+
+def _some_ids(robots) -> str:
+    return ", ".join(repr(r.id) for r in robots[:8]) + (" ..." if len(robots) > 8 else "")
 
 
 # --- physical checks (SPEC §2) ---------------------------------------------
@@ -311,6 +350,15 @@ def physical_checks(scenario: Scenario, doc: Document) -> list[Problem]:
     t = scenario.time
     if t.Tc > t.Tp:
         problems.append(doc.problem(("time", "Tc"), f"expected at most Tp ({t.Tp:g}), got {t.Tc:g}"))
+    r = scenario.routing
+    if r.election <= r.timeout:
+        problems.append(doc.problem(("routing", "election"),
+                                    f"expected more than routing.timeout ({r.timeout:g}), "
+                                    f"got {r.election:g}"))
+    for i, ev in enumerate(scenario.events):
+        if ev.t > t.t_max:
+            problems.append(doc.problem(("events", i, "t"),
+                                        f"expected a time within t_max ({t.t_max:g}), got {ev.t:g}"))
 
     robots = scenario.robots
     radius = np.array([r.params.radius for r in robots])

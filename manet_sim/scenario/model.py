@@ -142,6 +142,32 @@ class RadioConfig:
 
 
 @dataclass(frozen=True)
+class RoutingConfig:
+    timeout: float = key(
+        "rounds (x Ts) without a new update after which a robot counts itself "
+        "disconnected (layer N, no access robot)", 1.5, check=positive)
+    election: float = key(
+        "rounds without a new update after which the next robot in the team's order "
+        "takes over as leader (one more round per further robot); more than timeout",
+        2.0, check=positive)
+    hop_delay: float = key("s; processing time between adopting a SYNC and rebroadcasting it",
+                           0.0, check=non_negative)
+
+
+EVENT_ACTIONS = ("fail", "recover", "leader_change")
+
+
+@dataclass(frozen=True)
+class Event:
+    """One scheduled change: ``{t: 5.0, fail: 3}``, ``{t: 9.0, recover: 3}``,
+    ``{t: 4.0, leader_change: 2}``."""
+
+    t: float
+    action: str
+    robot: RobotId
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     knots: int = key("number of equal B-spline segments over Tp", 4, check=at_least(1))
     compute_time: float = key("s; modelled time one solve takes", 0.0, check=non_negative)
@@ -160,6 +186,9 @@ class Scenario:
     robot_defaults: RobotParams = field(default_factory=RobotParams)
     radio: RadioConfig = field(default_factory=RadioConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    routing: RoutingConfig = field(default_factory=RoutingConfig)
+    events: tuple[Event, ...] = key(
+        "list of {t, fail | recover | leader_change: robot id}, in any order", ())
     goal_tolerance: float = key("m; a robot has arrived within this distance of its goal",
                                 0.05, check=positive)
     source: str = field(default="<dict>", compare=False,

@@ -9,7 +9,9 @@ and loss draw from their own seeded streams.
 Every delivery is one SimPy timeout with one callback (no process per
 message). The in-range set of a sender is computed by one vectorised
 distance computation and reused only while the kinematics' epoch is
-unchanged, that is while provably no robot has moved. SimPy orders equal-time events by creation, so two messages with
+unchanged (provably no robot has moved) and no radio was switched on or off.
+A radio that is off (a failed robot) is not among the receivers; a message
+already in flight to a robot that fails is dropped on arrival. SimPy orders equal-time events by creation, so two messages with
 equal delay on one link arrive in the order they were sent.
 """
 
@@ -58,16 +60,24 @@ class Radio:
         self._loss_rng = stream(seed, "radio.loss")
         self._handlers: list[Handler | None] = [None] * n
         self._in_range: list[tuple | None] = [None] * n  # per sender: (epoch, idx, list, d2)
+        self._up = np.ones(n, dtype=bool)
+        self._up_version = 0
         self.log = log
 
     def attach(self, i: int, handler: Handler) -> None:
         """``handler(message)`` is called at every delivery to robot i."""
         self._handlers[i] = handler
 
+    def set_up(self, i: int, up: bool) -> None:
+        """Switch robot i's radio on or off; a radio that is off hears nothing."""
+        if self._up[i] != up:
+            self._up[i] = up
+            self._up_version += 1
+
     def receivers(self, sender: int) -> tuple[np.ndarray, list[int], np.ndarray]:
         """Robots in range of ``sender`` now (as an array and a list) and their
         squared distances."""
-        epoch = self.kinematics.epoch()
+        epoch = (self.kinematics.epoch(), self._up_version)
         cached = self._in_range[sender]
         if cached is not None and cached[0] == epoch:
             return cached[1], cached[2], cached[3]
@@ -77,6 +87,7 @@ class Radio:
         else:
             mask = in_range(d2, self.comm_range, self.comm_range[sender])
         mask[sender] = False
+        mask &= self._up
         idx = np.flatnonzero(mask)
         idx.setflags(write=False)  # shared by the log records
         result = (idx, idx.tolist(), d2[idx])
@@ -89,7 +100,7 @@ class Radio:
         lost = None
         if self._loss > 0 and targets:
             lost = self._loss_rng.random(len(targets)) < self._loss
-        self.log.record(self.env.now, sender, message.KIND, receivers, delays, lost)
+        self.log.record(self.env.now, sender, message, receivers, delays, lost)
         if not targets:
             return
         timeout, deliver = self.env.timeout, self._deliver

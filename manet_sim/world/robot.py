@@ -1,7 +1,10 @@
-"""A robot in the world: its own clock, its radio handler, its neighbour table.
+"""A robot in the world: its own clock, its radio handler, its routing
+database and neighbour table, and whether it is up.
 
 The robot does not own its position (the Kinematics does) or the medium (the
-Radio does); it only decides what to send and what to make of what it hears.
+Radio does); the routing rules live in the pure ``core.routing.Router``. The
+robot only turns events (ticks, deliveries, timers) into calls on the core
+and sends what the core returns.
 """
 
 from __future__ import annotations
@@ -10,10 +13,15 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
 import simpy
 
 from ..core.messages import Beacon, RobotId
+from ..core.motion import braking_trajectory, direct_trajectory
+from ..core.routing import Router, Sync
+from ..core.trajectory import Trajectory, then
 from ..scenario.model import Robot
+from ..trace import NO_ACCESS
 from .kinematics import Kinematics
 from .radio import Radio
 
@@ -52,9 +60,35 @@ class NeighbourInfo:
     neighbours: int
 
 
+class RoutingTable:
+    """Every robot's published routing state as arrays, for the sampler.
+
+    Robots write their own row after each routing event; nothing reads
+    another robot's row to make a decision.
+    """
+
+    def __init__(self, n: int, probe: Callable[[], None] | None = None):
+        self.probe = probe
+        self.layer = np.full(n, n, dtype=np.int64)
+        self.access = np.full(n, NO_ACCESS, dtype=np.int64)
+        self.stamp = np.full((n, 3), -1, dtype=np.int64)  # (term, update, precedence)
+        self.alive = np.ones(n, dtype=bool)
+        self.claims: dict[int, tuple] = {}  # robots that act as leader -> their stamp
+        self._last_leader = 0
+
+    def acting_leader(self) -> int:
+        """The live robot with the newest stamp among those acting as leader;
+        the last such robot if none is up."""
+        live = [(stamp, i) for i, stamp in self.claims.items() if self.alive[i]]
+        if live:
+            self._last_leader = max(live)[1]
+        return self._last_leader
+
+
 class RobotAgent:
     def __init__(self, env: simpy.Environment, index: int, spec: Robot, radio: Radio,
-                 kinematics: Kinematics, sensed: Callable[[int], int]):
+                 kinematics: Kinematics, router: Router, table: RoutingTable,
+                 index_of: dict, sensed: Callable[[int], int], hop_delay: float = 0.0):
         self.env = env
         self.index = index
         self.spec = spec
@@ -62,23 +96,130 @@ class RobotAgent:
         self.clock = Clock(spec.params.clock_offset, spec.params.clock_drift)
         self.radio = radio
         self.kinematics = kinematics
+        self.router = router
+        self.table = table
+        self._index_of = index_of
         self._sensed = sensed
-        self.layer: int | None = None  # no routing state in this build
+        self._hop_delay = hop_delay
+        self.alive = True
         self.neighbours: dict[RobotId, NeighbourInfo] = {}
-        self._on = {Beacon: self._on_beacon}
+        self._armed: float | None = None
+        self._on = {Beacon: self._on_beacon, Sync: self._on_sync}
         radio.attach(index, self.receive)
 
+    # --- radio ----------------------------------------------------------------
+
     def receive(self, message) -> None:
-        self._on[type(message)](message)
+        if self.alive:
+            self._on[type(message)](message)
+
+    def send(self, message) -> None:
+        if self.alive:
+            self.radio.broadcast(self.index, message)
 
     def _on_beacon(self, beacon: Beacon) -> None:
         self.neighbours[beacon.robot] = NeighbourInfo(self.env.now, beacon.layer,
                                                       beacon.neighbours)
 
     def send_beacon(self, k: int) -> None:
-        self.radio.broadcast(self.index, Beacon(self.id, k, self.layer, self._sensed(self.index)))
+        if self.alive:
+            self.send(Beacon(self.id, k, self.router.layer, self._sensed(self.index)))
 
-    def run(self, trajectory, beacon_period: float):
-        """The robot's process: set off along ``trajectory``, beacon periodically."""
-        self.kinematics.follow(self.index, trajectory)
-        yield from periodic(self.env, self.clock, beacon_period, self.send_beacon)
+    # --- routing ----------------------------------------------------------------
+
+    def _on_sync(self, msg: Sync) -> None:
+        self._routed(self.router.on_sync(msg, self.env.now))
+
+    def routing_tick(self, k: int) -> None:
+        if self.alive and self.router.is_leader:
+            self._routed(self.router.leader_tick(k, self.env.now))
+
+    def become_leader(self) -> None:
+        self._routed(self.router.become_leader(self.env.now))
+
+    def _routed(self, out: list) -> None:
+        """Publish the new routing state, re-arm the timer, send what is due."""
+        r, t, i = self.router, self.table, self.index
+        access = NO_ACCESS if r.access is None else self._index_of[r.access]
+        stamp = (-1, -1, -1) if r.term is None else (r.term, r.update, r.precedence)
+        changed = (r.layer, access, stamp) != (t.layer[i], t.access[i], tuple(t.stamp[i]))
+        t.layer[i], t.access[i], t.stamp[i] = r.layer, access, stamp
+        if r.is_leader:
+            t.claims[i] = r.stamp()
+        else:
+            t.claims.pop(i, None)
+        if changed and t.probe is not None:
+            t.probe()
+        self._arm()
+        for msg in out:
+            if self._hop_delay > 0:
+                self.env.timeout(self._hop_delay, msg).callbacks.append(
+                    lambda ev: self.send(ev.value))
+            else:
+                self.send(msg)
+
+    def _arm(self) -> None:
+        d = self.router.deadline
+        if d is None or d == self._armed:
+            return
+        self._armed = d
+        ev = self.env.timeout(max(d - self.env.now, 0.0))
+        ev.callbacks.append(lambda _ev: self._deadline(d))
+
+    def _deadline(self, d: float) -> None:
+        if self._armed != d or not self.alive:
+            return
+        self._armed = None
+        since = self.router.heard_at if self.router.heard_at is not None else -np.inf
+        peers = sum(1 for info in self.neighbours.values() if info.heard_at >= since)
+        self._routed(self.router.on_deadline(max(self.env.now, d), peers))
+
+    # --- motion and faults ------------------------------------------------------
+
+    def _drive_home(self, t0: float, after: Trajectory | None = None) -> None:
+        """`direct`: the time-optimal straight line from where the robot comes
+        to rest to its goal, starting at t0 or when it has stopped."""
+        p = self.spec.params
+        if after is None:
+            start, begin = self.kinematics.trajectory[self.index].end_state()[0], t0
+        else:
+            start, begin = after.end_state()[0], max(t0, after.t_end)
+        home = direct_trajectory(start, self.spec.goal, p.max_speed, p.max_accel, t0=begin)
+        self.kinematics.follow(self.index, home if after is None else then(after, home))
+
+    def fail(self) -> None:
+        """Crash: stop sending, receiving and driving; brake to a halt."""
+        if not self.alive:
+            return
+        self.alive = False
+        self.table.alive[self.index] = False
+        self.radio.set_up(self.index, False)
+        self.table.layer[self.index] = self.router.n  # shown as outside radio coverage
+        self.table.access[self.index] = NO_ACCESS
+        if self.table.probe is not None:
+            self.table.probe()
+        p, v, _ = self.kinematics.state()
+        self.kinematics.follow(self.index, braking_trajectory(
+            p[self.index], v[self.index], self.spec.params.max_accel, self.env.now))
+
+    def recover(self) -> None:
+        """Come back up: rejoin routing with the stamp it had, drive on."""
+        if self.alive:
+            return
+        self.alive = True
+        self.table.alive[self.index] = True
+        self.radio.set_up(self.index, True)
+        self.router.start(self.env.now)
+        self._routed([])
+        self._drive_home(self.env.now, after=self.kinematics.trajectory[self.index])
+
+    def run(self, Ts: float, beacon_period: float, depart_at: float = 0.0):
+        """The robot's processes: beacons and routing ticks on its own clock,
+        and setting off at ``depart_at``."""
+        self.router.start(self.env.now)
+        self._routed([])
+        self.env.process(periodic(self.env, self.clock, beacon_period, self.send_beacon))
+        self.env.process(periodic(self.env, self.clock, Ts, self.routing_tick))
+        yield self.env.timeout(max(depart_at - self.env.now, 0.0))
+        if self.alive:
+            self._drive_home(self.env.now)

@@ -6,17 +6,19 @@ run, no module-level state), so runs can go side by side in one process.
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 import simpy
 
 from ..core.geometry import squared_distances
-from ..core.motion import direct_trajectory
+from ..core.routing import Router
 from ..core.trajectory import resting
 from ..scenario.model import Scenario
-from ..trace import NO_ACCESS, NO_LAYER, Trace, TraceRecorder
+from ..trace import Trace, TraceRecorder
 from .kinematics import Kinematics
 from .radio import Radio
-from .robot import RobotAgent
+from .robot import RobotAgent, RoutingTable
 
 AVAILABLE_ALGORITHMS = ("direct",)
 AT_REST = 1e-3  # m/s; a robot slower than this counts as stopped
@@ -26,19 +28,32 @@ class AlgorithmUnavailable(ValueError):
     """The scenario asks for an algorithm this build cannot run yet."""
 
 
-def run_world(scenario: Scenario) -> Trace:
-    """Run ``scenario`` once in a fresh SimPy environment; return its trace."""
+def run_world(scenario: Scenario, *, probe: Callable[[float, RoutingTable], None] | None = None
+              ) -> Trace:
+    """Run ``scenario`` once in a fresh SimPy environment; return its trace.
+
+    ``probe(t, table)``, when given, is called after every change of any
+    robot's routing state, with the routing table of the whole team (for
+    checks "at every instant"; it must not change anything).
+
+    The network is switched on one routing period before the mission: at
+    t = -Ts the robots stand at their starts, beacon and run a first routing
+    round, so that at t = 0 every robot in reach already has a layer (the
+    paper's initial state, Fig. 2). Robots set off at t = 0; the trace starts
+    there.
+    """
     if scenario.algorithm not in AVAILABLE_ALGORITHMS:
         raise AlgorithmUnavailable(
             f"'{scenario.algorithm}' is not available in this build "
             f"(available: {', '.join(AVAILABLE_ALGORITHMS)})")
     robots = scenario.robots
     n = len(robots)
-    env = simpy.Environment()
+    Ts = scenario.time.Ts
+    env = simpy.Environment(initial_time=-Ts)
     recorder = TraceRecorder(n)
     kinematics = Kinematics(env, n)
     for i, r in enumerate(robots):
-        kinematics.follow(i, resting(r.start))
+        kinematics.follow(i, resting(r.start, -Ts))
     comm_range = np.array([r.params.comm_range for r in robots])
     sensor_range = np.array([r.params.sensor_range for r in robots])
     radio = Radio(env, kinematics, comm_range, scenario.radio.delay, scenario.radio.loss,
@@ -49,15 +64,24 @@ def run_world(scenario: Scenario) -> Trace:
         d2 = squared_distances(kinematics.positions(), i)
         return int(np.count_nonzero(d2 <= sensor_range[i] ** 2)) - 1
 
-    agents = [RobotAgent(env, i, r, radio, kinematics, sensed) for i, r in enumerate(robots)]
-    for agent, r in zip(agents, robots):
-        mover = direct_trajectory(r.start, r.goal, r.params.max_speed, r.params.max_accel)
-        env.process(agent.run(mover, scenario.time.beacon_period))
-    sampler = env.process(_sampler(env, scenario, kinematics, agents, recorder))
+    ids = scenario.ids
+    index_of = {rid: i for i, rid in enumerate(ids)}
+    table = RoutingTable(n, probe=(lambda: probe(env.now, table)) if probe else None)
+    rc = scenario.routing
+    agents = []
+    for i, r in enumerate(robots):
+        router = Router(r.id, ids, scenario.leader, Ts, timeout=rc.timeout, election=rc.election)
+        agents.append(RobotAgent(env, i, r, radio, kinematics, router, table, index_of, sensed,
+                                 hop_delay=rc.hop_delay))
+    for agent in agents:
+        env.process(agent.run(Ts, scenario.time.beacon_period, depart_at=0.0))
+    if scenario.events:
+        env.process(_events(env, scenario, agents, index_of))
+    sampler = env.process(_sampler(env, scenario, kinematics, table, recorder))
     env.run(until=sampler)
 
     return recorder.freeze(
-        ids=scenario.ids,
+        ids=ids,
         goal=np.array([r.goal for r in robots]),
         radius=np.array([r.params.radius for r in robots]),
         comm_range=comm_range,
@@ -68,23 +92,34 @@ def run_world(scenario: Scenario) -> Trace:
     )
 
 
+def _events(env: simpy.Environment, scenario: Scenario, agents: list[RobotAgent], index_of: dict):
+    """Process: apply the scenario's events at their times, in the order written."""
+    for ev in sorted(scenario.events, key=lambda e: e.t):
+        yield env.timeout(max(ev.t - env.now, 0.0))
+        agent = agents[index_of[ev.robot]]
+        if ev.action == "fail":
+            agent.fail()
+        elif ev.action == "recover":
+            agent.recover()
+        elif ev.action == "leader_change":
+            agent.become_leader()
+
+
 def _sampler(env: simpy.Environment, scenario: Scenario, kinematics: Kinematics,
-             agents: list[RobotAgent], recorder: TraceRecorder):
+             table: RoutingTable, recorder: TraceRecorder):
     """Process: sample every robot each sample_step until t_max, or until the
     team has arrived, stopped and lingered."""
     step, t_max, linger = scenario.time.sample_step, scenario.time.t_max, scenario.time.linger
     goals = np.array([r.goal for r in scenario.robots])
     tol2 = scenario.goal_tolerance ** 2
-    leader = scenario.leader_index
-    no_layer = np.full(len(agents), NO_LAYER)
-    no_access = np.full(len(agents), NO_ACCESS)
     last = int(np.floor(t_max / step + 1e-9))
     done_at = None
     for k in range(last + 1):
         t = k * step
         yield env.timeout(max(t - env.now, 0.0))
         p, v, a = kinematics.state()
-        recorder.sample(t, p, v, a, no_layer, no_access, leader)
+        recorder.sample(t, p, v, a, table.layer, table.access, table.stamp, table.alive,
+                        table.acting_leader())
         if done_at is None:
             d2 = ((p - goals) ** 2).sum(axis=1)
             speed2 = (v ** 2).sum(axis=1)
