@@ -106,7 +106,7 @@ def radio_flood(points, rng, floods) -> tuple[int, float]:
         return on
 
     for j in range(n):
-        radio.attach(j, handler(j))
+        radio.attach(j, {Flood: handler(j)})
 
     def source():
         for f in range(floods):

@@ -30,7 +30,7 @@ def build(starts, goals, ranges, delay, loss, seed=0):
     radio = Radio(env, kin, np.asarray(ranges, float), delay, loss, seed, log)
     got = []
     for j in range(len(starts)):
-        radio.attach(j, lambda m, j=j: got.append((env.now, j, m)))
+        radio.attach(j, {Ping: lambda m, j=j: got.append((env.now, j, m))})
     return env, radio, trajs, log, got
 
 

@@ -135,10 +135,10 @@ class Router:
 
     def on_sync(self, msg: Sync, now: float) -> list[Sync]:
         """Algorithm 2: adopt a newer update and rebroadcast it; ignore the rest."""
+        if self.term is not None and (msg.term, msg.update, -msg.precedence) <= (
+                self.term, self.update, -self.precedence):
+            return []  # the common case, kept short: a copy of what it has
         if msg.sender == self.me or msg.leader not in self._rank:
-            return []
-        mine = self.stamp()
-        if mine is not None and msg.stamp <= mine:
             return []
         self.is_leader = False
         self.term, self.update, self.precedence = msg.term, msg.update, msg.precedence

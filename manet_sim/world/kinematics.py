@@ -27,6 +27,8 @@ class Kinematics:
         self._version = 0
         self._cached_at: tuple[float, int] | None = None
         self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._xy_at: tuple[float, int] | None = None
+        self._xy: tuple[np.ndarray, np.ndarray] | None = None
 
     def follow(self, i: int, trajectory: Trajectory) -> None:
         """Robot i follows ``trajectory`` from now on."""
@@ -72,3 +74,17 @@ class Kinematics:
 
     def positions(self) -> np.ndarray:
         return self.state()[0]
+
+    def xy(self) -> tuple[np.ndarray, np.ndarray]:
+        """x and y of all robots now as two contiguous arrays (for the radio's
+        per-message range checks); cached like ``state``."""
+        key = (self.env.now, self._version)
+        if key != self._xy_at:
+            if key == self._cached_at:
+                p = self._cached[0]
+            else:
+                tau = (self.env.now - self.t0)[:, None]
+                c = self.coefs
+                p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
+            self._xy_at, self._xy = key, (np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]))
+        return self._xy

@@ -22,28 +22,30 @@ from typing import Callable
 import numpy as np
 import simpy
 
-from ..core.geometry import in_range, squared_distances
+from ..core.geometry import in_range, squared_distances_xy
 from ..core.streams import stream
 from ..scenario.model import ConstantDelay, DelayModel, DistanceDelay, UniformDelay
 from ..trace import MessageLog
 from .kinematics import Kinematics
 
-Handler = Callable[[object], None]
+Handlers = dict  # message class -> callable(message), one table per robot
 
 
-def delay_sampler(model: DelayModel, rng: np.random.Generator) -> Callable[[np.ndarray], np.ndarray | float]:
-    """A function from squared link lengths to delivery delays."""
+def delay_sampler(model: DelayModel, rng: np.random.Generator
+                  ) -> Callable[[np.ndarray, np.ndarray], np.ndarray | float]:
+    """A function (squared distances to everyone, receivers) -> the
+    receivers' delivery delays (one number when they are all equal)."""
     if isinstance(model, ConstantDelay):
         value = float(model.value)
-        return lambda d2: value
+        return lambda d2, idx: value
     if isinstance(model, UniformDelay):
         low, high = float(model.low), float(model.high)
         if low == high:
-            return lambda d2: low
-        return lambda d2: rng.uniform(low, high, len(d2))
+            return lambda d2, idx: low
+        return lambda d2, idx: rng.uniform(low, high, len(idx))
     if isinstance(model, DistanceDelay):
         base, per_m = float(model.base), float(model.per_meter)
-        return lambda d2: base + per_m * np.sqrt(d2)
+        return lambda d2, idx: base + per_m * np.sqrt(d2[idx])
     raise TypeError(f"unknown delay model {model!r}")
 
 
@@ -58,21 +60,24 @@ class Radio:
         self._delay = delay_sampler(delay, stream(seed, "radio.delay"))
         self._loss = float(loss)
         self._loss_rng = stream(seed, "radio.loss")
-        self._handlers: list[Handler | None] = [None] * n
+        self._handlers: list[Handlers | None] = [None] * n
         self._in_range: list[tuple | None] = [None] * n  # per sender: (epoch, idx, list, d2)
         self._up = np.ones(n, dtype=bool)
         self._up_version = 0
+        self._some_down = False
         self.log = log
 
-    def attach(self, i: int, handler: Handler) -> None:
-        """``handler(message)`` is called at every delivery to robot i."""
-        self._handlers[i] = handler
+    def attach(self, i: int, handlers: Handlers) -> None:
+        """At every delivery to robot i, ``handlers[type(message)](message)``
+        is called; a message of a type robot i has no handler for is dropped."""
+        self._handlers[i] = handlers
 
     def set_up(self, i: int, up: bool) -> None:
         """Switch robot i's radio on or off; a radio that is off hears nothing."""
         if self._up[i] != up:
             self._up[i] = up
             self._up_version += 1
+            self._some_down = not self._up.all()
 
     def receivers(self, sender: int) -> tuple[np.ndarray, list[int], np.ndarray]:
         """Robots in range of ``sender`` now (as an array and a list) and their
@@ -81,22 +86,24 @@ class Radio:
         cached = self._in_range[sender]
         if cached is not None and cached[0] == epoch:
             return cached[1], cached[2], cached[3]
-        d2 = squared_distances(self.kinematics.positions(), sender)
+        x, y = self.kinematics.xy()
+        d2 = squared_distances_xy(x, y, sender)
         if self._uniform_range:
             mask = in_range(d2, self.comm_range[0], self.comm_range[0])
         else:
             mask = in_range(d2, self.comm_range, self.comm_range[sender])
         mask[sender] = False
-        mask &= self._up
+        if self._some_down:
+            mask &= self._up
         idx = np.flatnonzero(mask)
         idx.setflags(write=False)  # shared by the log records
-        result = (idx, idx.tolist(), d2[idx])
+        result = (idx, idx.tolist(), d2)
         self._in_range[sender] = (epoch, *result)
         return result
 
     def broadcast(self, sender: int, message) -> None:
         receivers, targets, d2 = self.receivers(sender)
-        delays = self._delay(d2)
+        delays = self._delay(d2, receivers)
         lost = None
         if self._loss > 0 and targets:
             lost = self._loss_rng.random(len(targets)) < self._loss
@@ -110,14 +117,22 @@ class Radio:
             if np.ndim(delays):
                 delays = delays[keep]
         if np.ndim(delays) == 0:
-            for j in targets:
-                timeout(delays, (j, message)).callbacks.append(deliver)
+            timeout(delays, (targets, message)).callbacks.append(self._deliver_all)
         else:
             for j, d in zip(targets, delays.tolist()):
                 timeout(d, (j, message)).callbacks.append(deliver)
 
+    def _deliver_all(self, event) -> None:
+        targets, message = event._value
+        kind = type(message)
+        handlers = self._handlers
+        for j in targets:
+            table = handlers[j]
+            if table is not None and kind in table:
+                table[kind](message)
+
     def _deliver(self, event) -> None:
         j, message = event._value
-        handler = self._handlers[j]
-        if handler is not None:
-            handler(message)
+        table = self._handlers[j]
+        if table is not None and type(message) in table:
+            table[type(message)](message)

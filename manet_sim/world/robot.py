@@ -103,21 +103,19 @@ class RobotAgent:
         self._hop_delay = hop_delay
         self.alive = True
         self.neighbours: dict[RobotId, NeighbourInfo] = {}
-        self._armed: float | None = None
-        self._on = {Beacon: self._on_beacon, Sync: self._on_sync}
-        radio.attach(index, self.receive)
+        self._armed: float | None = None  # when the pending timer fires
+        self._published: tuple | None = None  # the row last written to the table
+        radio.attach(index, {Beacon: self._on_beacon, Sync: self._on_sync})
 
     # --- radio ----------------------------------------------------------------
-
-    def receive(self, message) -> None:
-        if self.alive:
-            self._on[type(message)](message)
 
     def send(self, message) -> None:
         if self.alive:
             self.radio.broadcast(self.index, message)
 
     def _on_beacon(self, beacon: Beacon) -> None:
+        if not self.alive:
+            return
         self.neighbours[beacon.robot] = NeighbourInfo(self.env.now, beacon.layer,
                                                       beacon.neighbours)
 
@@ -128,7 +126,11 @@ class RobotAgent:
     # --- routing ----------------------------------------------------------------
 
     def _on_sync(self, msg: Sync) -> None:
-        self._routed(self.router.on_sync(msg, self.env.now))
+        if not self.alive:
+            return
+        out = self.router.on_sync(msg, self.env.now)
+        if out:  # an ignored copy changes nothing
+            self._routed(out)
 
     def routing_tick(self, k: int) -> None:
         if self.alive and self.router.is_leader:
@@ -142,14 +144,16 @@ class RobotAgent:
         r, t, i = self.router, self.table, self.index
         access = NO_ACCESS if r.access is None else self._index_of[r.access]
         stamp = (-1, -1, -1) if r.term is None else (r.term, r.update, r.precedence)
-        changed = (r.layer, access, stamp) != (t.layer[i], t.access[i], tuple(t.stamp[i]))
-        t.layer[i], t.access[i], t.stamp[i] = r.layer, access, stamp
+        row = (r.layer, access, stamp)
+        if row != self._published:
+            self._published = row
+            t.layer[i], t.access[i], t.stamp[i] = row
+            if t.probe is not None:
+                t.probe()
         if r.is_leader:
             t.claims[i] = r.stamp()
-        else:
+        elif t.claims:
             t.claims.pop(i, None)
-        if changed and t.probe is not None:
-            t.probe()
         self._arm()
         for msg in out:
             if self._hop_delay > 0:
@@ -159,17 +163,29 @@ class RobotAgent:
                 self.send(msg)
 
     def _arm(self) -> None:
+        """Make sure a timer fires no later than the router's deadline.
+
+        Deadlines mostly move later (each adoption pushes them a round on), so
+        a pending timer is kept and, when it fires early, re-armed: about one
+        timer per robot per round instead of one per adoption.
+        """
         d = self.router.deadline
-        if d is None or d == self._armed:
+        if d is None or (self._armed is not None and self._armed <= d):
             return
         self._armed = d
         ev = self.env.timeout(max(d - self.env.now, 0.0))
         ev.callbacks.append(lambda _ev: self._deadline(d))
 
-    def _deadline(self, d: float) -> None:
-        if self._armed != d or not self.alive:
-            return
+    def _deadline(self, armed: float) -> None:
+        if self._armed != armed:
+            return  # superseded by an earlier timer
         self._armed = None
+        d = self.router.deadline
+        if d is None or not self.alive:
+            return
+        if self.env.now < d - 1e-9:
+            self._arm()  # the deadline moved on since this timer was set
+            return
         since = self.router.heard_at if self.router.heard_at is not None else -np.inf
         peers = sum(1 for info in self.neighbours.values() if info.heard_at >= since)
         self._routed(self.router.on_deadline(max(self.env.now, d), peers))
@@ -196,6 +212,7 @@ class RobotAgent:
         self.radio.set_up(self.index, False)
         self.table.layer[self.index] = self.router.n  # shown as outside radio coverage
         self.table.access[self.index] = NO_ACCESS
+        self._published = None
         if self.table.probe is not None:
             self.table.probe()
         p, v, _ = self.kinematics.state()
