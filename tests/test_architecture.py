@@ -5,9 +5,9 @@ import sys
 import typing
 from dataclasses import fields, is_dataclass
 
-from manet_sim.scenario.model import DELAY_MODELS, Robot, Scenario
-
 from conftest import ROOT
+
+from manet_sim.scenario.model import DELAY_MODELS, Robot, Scenario
 
 
 def test_core_and_metrics_import_without_simpy_yaml_or_matplotlib():

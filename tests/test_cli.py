@@ -5,10 +5,9 @@ import csv
 import json
 
 import pytest
+from conftest import PAPER_4, SMALL
 
 from manet_sim.cli import main
-
-from conftest import PAPER_4, SMALL
 
 SUMMARY_KEYS = {"scenario", "algorithm", "seed", "feasible", "travel_time_s", "comm_failure_pct",
                 "routing_failure_pct", "min_distance_m", "collisions", "messages_sent",

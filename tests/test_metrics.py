@@ -3,8 +3,16 @@
 import numpy as np
 import pytest
 
-from manet_sim.metrics import (arrival_times, broken_chains, disconnected, failure_pct, proximity,
-                               summarize, travel_time, window)
+from manet_sim.metrics import (
+    arrival_times,
+    broken_chains,
+    disconnected,
+    failure_pct,
+    proximity,
+    summarize,
+    travel_time,
+    window,
+)
 from manet_sim.trace import NO_ACCESS, NO_LAYER, Trace
 
 

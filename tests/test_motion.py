@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from manet_sim.core.motion import direct_trajectory, direct_travel_time
 from manet_sim.core.trajectory import Trajectory

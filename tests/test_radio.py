@@ -4,7 +4,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import simpy
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from manet_sim.core.motion import direct_trajectory
 from manet_sim.scenario.model import ConstantDelay, DistanceDelay, UniformDelay

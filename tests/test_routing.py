@@ -2,19 +2,22 @@
 message by message over the radio, loop-freedom and layers by property
 tests, leader failure, recovery and change."""
 
+import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from manet_sim import load_scenario
-from manet_sim.checks import access_forest_problems, chain_layer_problems, unit_disk_graph
+from manet_sim.checks import (
+    access_forest_problems,
+    chain_layer_problems,
+    unit_disk_graph,
+)
 from manet_sim.core.motion import direct_trajectory
 from manet_sim.core.routing import Router, Sync
 from manet_sim.trace import NO_ACCESS
 from manet_sim.world import run_world
-
-import networkx as nx
-
 
 # --- the pure state machine ----------------------------------------------------
 

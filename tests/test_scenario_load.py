@@ -6,13 +6,13 @@ import subprocess
 import sys
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from conftest import PAPER_4, SMALL
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from manet_sim import ScenarioError, load_scenario
 from manet_sim.cli import main
 from manet_sim.scenario.model import ConstantDelay, UniformDelay
-
-from conftest import PAPER_4, SMALL
 
 HEAD = "name: t\nleader: 1\n"
 TWO = ("robots:\n"

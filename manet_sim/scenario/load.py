@@ -401,7 +401,7 @@ def _overlaps(scenario: Scenario, doc: Document, what: str, radius: np.ndarray) 
     out = []
     for k in bad[:MAX_LISTED]:
         a, b = sorted((int(i[k]), int(j[k])))
-        ra, rb = scenario.robots[a], scenario.robots[b]
+        ra, _rb = scenario.robots[a], scenario.robots[b]
         out.append(doc.problem(("robots", b, what),
                                f"expected at least {need[k]:g} m from robots[{a}] "
                                f"(id {ra.id!r}), got {dist[k]:.4g} m"))

@@ -7,7 +7,7 @@ README's key table is checked against them by the test suite.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Union
 
 from ..core.messages import RobotId
