@@ -68,10 +68,10 @@ def routing_run(n: int, seconds: float, seed: int = 0) -> dict:
     for i in ids:
         spec = Robot(i, tuple(starts[i]), tuple(starts[i]), params)
         agent = RobotAgent(env, i, spec, radio, kin, Router(i, ids, 0, TS), table, index_of,
-                           sensed=lambda _i: 0)
+                           sensed=lambda _i: np.empty(0, dtype=int))
         kin.follow(i, waypoints(rng, starts[i], side, seconds))
         agents.append(agent)
-        env.process(agent.run(TS, beacon_period=1e9, depart_at=np.inf))
+        env.process(agent.run(TS, beacon_period=1e9, Tc=TS, depart_at=np.inf))
     t0 = time.perf_counter()
     env.run(until=seconds)
     wall = time.perf_counter() - t0

@@ -138,8 +138,7 @@ def _r(x: float | None, digits: int = 6) -> float | None:
     return None if x is None else round(float(x), digits)
 
 
-def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int,
-              solver: dict | None = None) -> dict:
+def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int) -> dict:
     """The summary object of SPEC §6."""
     ids = trace.ids
     arrivals = arrival_times(trace)
@@ -157,8 +156,7 @@ def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int,
     over = (speed > trace.max_speed * (1 + LIMIT_SLACK)) | (accel > trace.max_accel * (1 + LIMIT_SLACK))
     counts = trace.messages.counts(trace.t_end)
     feasible = (travel is not None and travel <= trace.t_max and not collided and not over.any())
-    solver = solver or {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
-                        "stale_rounds": 0}
+    solver = trace.rounds.solver_stats()
     return {
         "scenario": scenario,
         "algorithm": algorithm,

@@ -12,7 +12,7 @@ import tempfile
 from pathlib import Path
 
 from .pipeline import Result
-from .trace import NO_ACCESS, NO_LAYER, Trace
+from .trace import NO_ACCESS, NO_LAYER, RoundLog, Trace
 
 TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access",
                       "update", "alive")
@@ -67,14 +67,28 @@ def messages_csv(trace: Trace) -> str:
     return "\n".join(lines) + "\n"
 
 
+def rounds_csv(trace: Trace) -> str:
+    """One row per planning round; ``solve_ms`` is wall-clock time, the one
+    column that differs between two runs of the same scenario and seed."""
+    ids = [str(i) for i in trace.ids]
+    lines = [",".join(RoundLog.COLUMNS)]
+    for (robot, k, t0, t1, status, waited, missing, ms, its, viol, avoid, near) in trace.rounds.rows:
+        lines.append(f"{ids[robot]},{k},{t0:.6f},{t1:.6f},{status},{waited},{missing},{ms:.3f},"
+                     f"{its},{viol:.3g},{avoid},{near}")
+    return "\n".join(lines) + "\n"
+
+
 def write_run(result: Result, out: Path) -> list[Path]:
-    """Write summary.json, trajectories.csv and messages.csv into ``out``."""
+    """Write summary.json, trajectories.csv, messages.csv and, for the
+    planning algorithms, rounds.csv into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     files = {
         "trajectories.csv": trajectories_csv(result.trace),
         "messages.csv": messages_csv(result.trace),
-        "summary.json": summary_json(result.summary),  # last: its presence marks a whole run
     }
+    if result.trace.rounds.rows:
+        files["rounds.csv"] = rounds_csv(result.trace)
+    files["summary.json"] = summary_json(result.summary)  # last: its presence marks a whole run
     written = []
     for name, text in files.items():
         _atomic_write(out / name, text)
@@ -106,7 +120,8 @@ def human_summary(summary: dict) -> str:
     if s["solver"]["solves"]:
         sv = s["solver"]
         lines.append(f"  solver              {sv['solves']} solves, median {_fmt(sv['median_ms'], ' ms')}, "
-                     f"p90 {_fmt(sv['p90_ms'], ' ms')}, {sv['failures']} failed")
+                     f"p90 {_fmt(sv['p90_ms'], ' ms')}, {sv['failures']} failed, "
+                     f"{sv['stale_rounds']} stale rounds")
     unarrived = [r["id"] for r in s["robots"] if r["arrival_s"] is None]
     if unarrived:
         lines.append(f"  not arrived         {', '.join(map(str, unarrived))}")

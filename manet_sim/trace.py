@@ -67,6 +67,36 @@ class MessageLog:
         return dict(sorted(out.items()))
 
 
+class RoundLog:
+    """One row per planning round of one robot (what rounds.csv holds)."""
+
+    COLUMNS = ("robot", "round", "t_start", "t_ready", "status", "waited", "missing",
+               "solve_ms", "iterations", "violation", "avoid", "near")
+
+    def __init__(self):
+        self.rows: list[tuple] = []
+
+    def record(self, robot: int, round_: int, t_start: float, t_ready: float, ok: bool,
+               waited: int, missing: int, seconds: float, iterations: int, violation: float,
+               avoid: int, near: int) -> None:
+        self.rows.append((robot, round_, t_start, t_ready, "ok" if ok else "failed", waited,
+                          missing, 1000.0 * seconds, iterations, violation, avoid, near))
+
+    def solver_stats(self) -> dict:
+        """solves, median and p90 solve time (ms, wall clock), failures, and
+        stale rounds (a predecessor's plan for the round never came)."""
+        if not self.rows:
+            return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
+                    "stale_rounds": 0, "max_violation": None}
+        ms = np.array([r[7] for r in self.rows])
+        return {"solves": len(self.rows),
+                "median_ms": round(float(np.median(ms)), 3),
+                "p90_ms": round(float(np.percentile(ms, 90)), 3),
+                "failures": sum(r[4] == "failed" for r in self.rows),
+                "stale_rounds": sum(r[6] > 0 for r in self.rows),
+                "max_violation": float(max(r[9] for r in self.rows))}
+
+
 @dataclass
 class Trace:
     """Samples of every robot at times ``t`` (K,), indices into ``ids``.
@@ -97,6 +127,7 @@ class Trace:
     goal_tolerance: float
     t_max: float
     messages: MessageLog = field(default_factory=MessageLog)
+    rounds: RoundLog = field(default_factory=RoundLog)
 
     @property
     def t_end(self) -> float:
@@ -123,6 +154,7 @@ class TraceRecorder:
         self._alive: list[np.ndarray] = []
         self._leader: list[int] = []
         self.messages = MessageLog()
+        self.rounds = RoundLog()
 
     def sample(self, t, pos, vel, acc, layer, access, stamp, alive, leader: int) -> None:
         self._t.append(t)
@@ -140,4 +172,4 @@ class TraceRecorder:
                      acc=np.stack(self._acc), layer=np.stack(self._layer),
                      access=np.stack(self._access), stamp=np.stack(self._stamp),
                      alive=np.stack(self._alive), leader=np.array(self._leader),
-                     messages=self.messages, **constants)
+                     messages=self.messages, rounds=self.rounds, **constants)

@@ -84,9 +84,13 @@ def test_default_output_folder_is_new_under_runs(tmp_path, monkeypatch, capsys):
         assert code == 0 and (tmp_path / "runs" / expected / "summary.json").is_file()
 
 
-def test_unavailable_algorithm_is_a_usage_error(tmp_path, capsys):
-    code, _, err = run(["run", str(PAPER_4), "--out", str(tmp_path / "o")], capsys)
-    assert code == 2 and "algorithm: 'adaptive'" in err and "Traceback" not in err
+def test_planning_runs_write_their_rounds(tmp_path, capsys):
+    code, stdout, _ = run(["run", str(PAPER_4), "--out", str(tmp_path / "o")], capsys)
+    assert code == 0 and "solver" in stdout
+    rounds = list(csv.DictReader((tmp_path / "o" / "rounds.csv").open()))
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["algorithm"] == "adaptive" and len(rounds) == summary["solver"]["solves"]
+    assert {"robot", "round", "status", "solve_ms", "iterations", "violation"} <= set(rounds[0])
 
 
 def test_bad_usage_exits_2(capsys):

@@ -14,7 +14,8 @@ RobotId = Union[int, str]
 
 @dataclass(frozen=True, slots=True)
 class Beacon:
-    """A robot's periodic hello: what Algorithm 3 needs to know of a neighbour.
+    """A robot's periodic hello: what Algorithm 3 needs to know of a neighbour
+    (its layer and how many robots its sensors detect), and where it is.
 
     ``layer`` is None while the robot has no routing state.
     """
@@ -24,7 +25,18 @@ class Beacon:
     seq: int
     layer: int | None
     neighbours: int
+    position: tuple[float, float] | None = None
 
 
-Message = Beacon
-KINDS = (Beacon.KIND,)
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """PLAN(robot, round, trajectory): a robot's predicted trajectory for a
+    planning round (paper Algorithm 4). The trajectory is immutable by
+    contract: nobody changes a Trajectory after creating it."""
+
+    KIND = "PLAN"
+    robot: RobotId
+    round: int
+    trajectory: object  # core.trajectory.Trajectory

@@ -101,6 +101,8 @@ class Router:
         self.leader: RobotId = leader
         self.layer = self.n
         self.access: RobotId | None = None
+        self.relays: dict = {}  # robot -> its layer: others that relayed the current update
+        self.last_relays: dict = {}  # the same for the update before
         self.is_leader = False
         self.connected = False
         self.deadline: float | None = None
@@ -113,6 +115,13 @@ class Router:
     def heard_at(self) -> float | None:
         """When the current stamp was adopted (or the robot switched on)."""
         return self._heard_at
+
+    def known_relays(self) -> dict:
+        """Robots that relayed this update or the one before to this robot,
+        other than its access robot, with the layer each relayed from."""
+        out = {m: layer for m, layer in self.last_relays.items() if m != self.access}
+        out.update(self.relays)
+        return out
 
     def stamp(self) -> tuple[int, int, int] | None:
         """The comparable stamp of the current update (None before any)."""
@@ -135,14 +144,21 @@ class Router:
 
     def on_sync(self, msg: Sync, now: float) -> list[Sync]:
         """Algorithm 2: adopt a newer update and rebroadcast it; ignore the rest."""
-        if self.term is not None and (msg.term, msg.update, -msg.precedence) <= (
-                self.term, self.update, -self.precedence):
-            return []  # the common case, kept short: a copy of what it has
+        if self.term is not None:
+            key = (msg.term, msg.update, -msg.precedence)
+            mine = (self.term, self.update, -self.precedence)
+            if key < mine:
+                return []
+            if key == mine:  # a copy of what it has: note who else can relay it
+                if msg.sender != self.access:
+                    self.relays[msg.sender] = msg.layer - 1
+                return []
         if msg.sender == self.me or msg.leader not in self._rank:
             return []
         self.is_leader = False
         self.term, self.update, self.precedence = msg.term, msg.update, msg.precedence
         self.leader, self.layer, self.access = msg.leader, msg.layer, msg.sender
+        self.last_relays, self.relays = self.relays, {}
         self.connected = True
         self._heard_at, self._passed = now, 0
         self._schedule()
@@ -153,13 +169,15 @@ class Router:
         leadership down the team's order until someone holds it.
 
         ``peers_heard``: how many other robots this robot has heard a beacon
-        from since it last adopted an update.
+        from lately (since it last adopted an update, and recently enough
+        that they are still around).
         """
         if self.deadline is None or now < self.deadline - 1e-9 or self.is_leader:
             return []
         if self.connected:
             self.connected = False
             self.layer, self.access = self.n, None
+            self.relays, self.last_relays = {}, {}
             self._schedule()
             return []
         self._passed += 1
@@ -189,6 +207,7 @@ class Router:
             return
         self.connected = False
         self.layer, self.access = self.n, None
+        self.relays, self.last_relays = {}, {}
         self._heard_at, self._passed = now, 0
         self._schedule()
 
@@ -201,6 +220,7 @@ class Router:
         self.is_leader = self.connected = True
         self.term, self.update, self.precedence, self.leader = term, update, precedence, self.me
         self.layer, self.access = 0, None
+        self.relays, self.last_relays = {}, {}
         self._passed = 0
         self.deadline = None
 

@@ -42,7 +42,13 @@ class Trajectory:
         return float(self.breaks[-1])
 
     def end_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where the trajectory leaves the robot: at rest at its last point."""
         return self.state(self.t_end)
+
+    def end_state_moving(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The state the last segment reaches at the last breakpoint, before
+        the resting hold takes over (velocity and acceleration included)."""
+        return self._eval(len(self.coefs) - 1, self.breaks[-1])
 
     def segment(self, t: float) -> tuple[float, float, np.ndarray]:
         """The segment in force at time t: (start, end, coefs (4, 2)).

@@ -350,6 +350,10 @@ def physical_checks(scenario: Scenario, doc: Document) -> list[Problem]:
     t = scenario.time
     if t.Tc > t.Tp:
         problems.append(doc.problem(("time", "Tc"), f"expected at most Tp ({t.Tp:g}), got {t.Tc:g}"))
+    if scenario.planner.compute_time >= t.Tc:
+        problems.append(doc.problem(("planner", "compute_time"),
+                                    f"expected less than Tc ({t.Tc:g}), "
+                                    f"got {scenario.planner.compute_time:g}"))
     r = scenario.routing
     if r.election <= r.timeout:
         problems.append(doc.problem(("routing", "election"),

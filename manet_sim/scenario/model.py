@@ -170,7 +170,11 @@ class Event:
 @dataclass(frozen=True)
 class PlannerConfig:
     knots: int = key("number of equal B-spline segments over Tp", 4, check=at_least(1))
-    compute_time: float = key("s; modelled time one solve takes", 0.0, check=non_negative)
+    compute_time: float = key("s; modelled time one solve takes; less than Tc", 0.0,
+                              check=non_negative)
+    wait_fraction: float = key(
+        "share of Tc a robot waits for its predecessors' plans before planning against "
+        "the latest predictions it has", 0.5, check=in_range(0.0, 1.0))
 
 
 @dataclass(frozen=True)

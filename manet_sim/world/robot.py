@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 import simpy
 
-from ..core.messages import Beacon, RobotId
+from ..core.messages import Beacon, Plan, RobotId
 from ..core.motion import braking_trajectory, direct_trajectory
 from ..core.routing import Router, Sync
 from ..core.trajectory import Trajectory, then
@@ -40,11 +40,12 @@ class Clock:
         return (local - self.offset) / self.rate
 
 
-def periodic(env: simpy.Environment, clock: Clock, period: float, action: Callable[[int], None]):
-    """Process: call ``action(k)`` at each local time k * period from now on."""
-    k = math.ceil(clock.local(env.now) / period - 1e-9)
+def periodic(env: simpy.Environment, clock: Clock, period: float, action: Callable[[int], None],
+             phase: float = 0.0):
+    """Process: call ``action(k)`` at each local time (k + phase) * period from now on."""
+    k = math.ceil(clock.local(env.now) / period - phase - 1e-9)
     while True:
-        t_k = clock.sim_time(k * period)
+        t_k = clock.sim_time((k + phase) * period)
         if t_k >= env.now:
             yield env.timeout(t_k - env.now)
             action(k)
@@ -58,6 +59,7 @@ class NeighbourInfo:
     heard_at: float
     layer: int | None
     neighbours: int
+    position: tuple[float, float] | None
 
 
 class RoutingTable:
@@ -103,9 +105,12 @@ class RobotAgent:
         self._hop_delay = hop_delay
         self.alive = True
         self.neighbours: dict[RobotId, NeighbourInfo] = {}
+        self.planner = None  # a world.planning.RoundPlanner for the planning algorithms
+        self.announced: tuple[int, int] = (router.layer, 0)  # (layer, neighbours) last beaconed
         self._armed: float | None = None  # when the pending timer fires
         self._published: tuple | None = None  # the row last written to the table
-        radio.attach(index, {Beacon: self._on_beacon, Sync: self._on_sync})
+        self._beacon_period = np.inf  # set by run()
+        radio.attach(index, {Beacon: self._on_beacon, Sync: self._on_sync, Plan: self._on_plan})
 
     # --- radio ----------------------------------------------------------------
 
@@ -117,11 +122,19 @@ class RobotAgent:
         if not self.alive:
             return
         self.neighbours[beacon.robot] = NeighbourInfo(self.env.now, beacon.layer,
-                                                      beacon.neighbours)
+                                                      beacon.neighbours, beacon.position)
+
+    def _on_plan(self, plan: Plan) -> None:
+        if self.alive and self.planner is not None:
+            self.planner.on_plan(plan)
 
     def send_beacon(self, k: int) -> None:
-        if self.alive:
-            self.send(Beacon(self.id, k, self.router.layer, self._sensed(self.index)))
+        if not self.alive:
+            return
+        layer = self.planner.announced_layer() if self.planner else self.router.layer
+        self.announced = (layer, len(self._sensed(self.index)))
+        p = self.kinematics.positions()[self.index]
+        self.send(Beacon(self.id, k, layer, self.announced[1], (float(p[0]), float(p[1]))))
 
     # --- routing ----------------------------------------------------------------
 
@@ -186,7 +199,9 @@ class RobotAgent:
         if self.env.now < d - 1e-9:
             self._arm()  # the deadline moved on since this timer was set
             return
-        since = self.router.heard_at if self.router.heard_at is not None else -np.inf
+        # peers still around: heard since the last update and within two beacon periods
+        since = max(self.router.heard_at if self.router.heard_at is not None else -np.inf,
+                    self.env.now - 2 * self._beacon_period)
         peers = sum(1 for info in self.neighbours.values() if info.heard_at >= since)
         self._routed(self.router.on_deadline(max(self.env.now, d), peers))
 
@@ -228,15 +243,23 @@ class RobotAgent:
         self.radio.set_up(self.index, True)
         self.router.start(self.env.now)
         self._routed([])
-        self._drive_home(self.env.now, after=self.kinematics.trajectory[self.index])
+        if self.planner is None:
+            self._drive_home(self.env.now, after=self.kinematics.trajectory[self.index])
 
-    def run(self, Ts: float, beacon_period: float, depart_at: float = 0.0):
-        """The robot's processes: beacons and routing ticks on its own clock,
-        and setting off at ``depart_at``."""
+    def run(self, Ts: float, beacon_period: float, Tc: float, depart_at: float = 0.0):
+        """The robot's processes on its own clock: beacons (half a period
+        after the other ticks, so that every robot ranks itself at a round on
+        the announcements of half a period earlier), routing ticks, and, from
+        ``depart_at``, planning rounds or the `direct` drive."""
         self.router.start(self.env.now)
         self._routed([])
-        self.env.process(periodic(self.env, self.clock, beacon_period, self.send_beacon))
+        self._beacon_period = beacon_period
+        self.env.process(periodic(self.env, self.clock, beacon_period, self.send_beacon, 0.5))
         self.env.process(periodic(self.env, self.clock, Ts, self.routing_tick))
         yield self.env.timeout(max(depart_at - self.env.now, 0.0))
-        if self.alive:
-            self._drive_home(self.env.now)
+        if self.planner is None:
+            if self.alive:
+                self._drive_home(self.env.now)
+            return
+        self.planner.freeze_topology()
+        yield from periodic(self.env, self.clock, Tc, self.planner.start_round)

@@ -14,18 +14,19 @@ import simpy
 from ..core.geometry import squared_distances
 from ..core.routing import Router
 from ..core.trajectory import resting
-from ..scenario.model import Scenario
+from ..scenario.model import ALGORITHMS, Scenario
 from ..trace import Trace, TraceRecorder
 from .kinematics import Kinematics
+from .planning import RoundPlanner
 from .radio import Radio
 from .robot import RobotAgent, RoutingTable
 
-AVAILABLE_ALGORITHMS = ("direct",)
-AT_REST = 1e-3  # m/s; a robot slower than this counts as stopped
+AVAILABLE_ALGORITHMS = ALGORITHMS
+AT_REST = 1e-2  # m/s; a robot slower than this counts as stopped
 
 
 class AlgorithmUnavailable(ValueError):
-    """The scenario asks for an algorithm this build cannot run yet."""
+    """The scenario asks for an algorithm this build cannot run."""
 
 
 def run_world(scenario: Scenario, *, probe: Callable[[float, RoutingTable], None] | None = None
@@ -59,10 +60,11 @@ def run_world(scenario: Scenario, *, probe: Callable[[float, RoutingTable], None
     radio = Radio(env, kinematics, comm_range, scenario.radio.delay, scenario.radio.loss,
                   scenario.seed, recorder.messages)
 
-    def sensed(i: int) -> int:
-        """How many robots robot i's sensors detect now."""
+    def sensed(i: int) -> np.ndarray:
+        """The robots robot i's sensors detect now (indices)."""
         d2 = squared_distances(kinematics.positions(), i)
-        return int(np.count_nonzero(d2 <= sensor_range[i] ** 2)) - 1
+        found = np.flatnonzero(d2 <= sensor_range[i] ** 2)
+        return found[found != i]
 
     ids = scenario.ids
     index_of = {rid: i for i, rid in enumerate(ids)}
@@ -73,8 +75,11 @@ def run_world(scenario: Scenario, *, probe: Callable[[float, RoutingTable], None
         router = Router(r.id, ids, scenario.leader, Ts, timeout=rc.timeout, election=rc.election)
         agents.append(RobotAgent(env, i, r, radio, kinematics, router, table, index_of, sensed,
                                  hop_delay=rc.hop_delay))
+    if scenario.algorithm != "direct":
+        for agent in agents:
+            agent.planner = RoundPlanner(agent, scenario, sensed, agents, recorder.rounds)
     for agent in agents:
-        env.process(agent.run(Ts, scenario.time.beacon_period, depart_at=0.0))
+        env.process(agent.run(Ts, scenario.time.beacon_period, scenario.time.Tc, depart_at=0.0))
     if scenario.events:
         env.process(_events(env, scenario, agents, index_of))
     sampler = env.process(_sampler(env, scenario, kinematics, table, recorder))

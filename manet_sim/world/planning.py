@@ -1,0 +1,196 @@
+"""Algorithm 4 for one robot: Tc-periodic planning rounds over the radio.
+
+At each round k (local time k·Tc) the robot
+
+1. ranks itself against the robots its sensors detect, using the layer and
+   neighbour count each announced in its latest beacon (Algorithm 3): the
+   ones ranked before it form C_n,col; C_n,com is its access robot under
+   `adaptive`, the access robot of the first routing round under
+   `fixed-topology`, and nothing under `collision-only`;
+2. waits for the PLAN of round k of every robot in C_n,col ∪ C_n,com, at
+   most ``wait_fraction`` · Tc; a predecessor still missing then is planned
+   against with the latest prediction known of it (a stale round);
+3. after ``compute_time``, solves P_n from its state at that moment on its
+   current trajectory, follows the new plan from then on and broadcasts it.
+   A failed solve keeps the current trajectory (the tail of the previous
+   plan, then braking at a_max) and broadcasts that as its prediction.
+
+Handover (`adaptive` only). With hard constraints and first-arrival routing
+a robot tied to its access robot can never leave that robot's range, so the
+routing could never move it to another relay, and a robot whose goal lies
+out of its access robot's reach would be stuck for good. So a robot also
+solves P_n with the communication constraint to each other robot that
+relayed the current routing update to it from a layer no deeper than its own
+(so not one of its descendants: that relay has its own chain to the leader),
+and follows the best of these plans. When that plan takes it out of its
+access robot's range, the next routing round finds it through the new relay
+and Access changes accordingly (Algorithm 2, unchanged).
+
+Sensed robots that have not beaconed for two beacon periods (a crashed
+robot, say) are avoided as obstacles where the sensors see them, and never
+waited for. Every installed plan ends with a braking segment, so a robot
+whose plans stop coming stops safely.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import simpy
+
+from ..core.messages import Plan
+from ..core.motion import braking_trajectory
+from ..core.ordering import Rank, collision_conflicts, communication_conflicts
+from ..core.planner import Problem, solve
+from ..core.trajectory import Trajectory, resting, then
+from ..trace import RoundLog
+
+
+class RoundPlanner:
+    def __init__(self, agent, scenario, sensed, team, log: RoundLog):
+        self.agent = agent
+        self.env: simpy.Environment = agent.env
+        self.algorithm = scenario.algorithm
+        self.time = scenario.time
+        self.cfg = scenario.planner
+        self.team = team          # the RobotAgents, by index: for ids and constants only
+        self._sensed = sensed     # index -> indices its sensors detect now
+        self.log = log
+        self.plans: dict[int, Plan] = {}  # latest PLAN heard from each robot
+        self.own: Trajectory | None = None  # own latest prediction
+        self.fixed_access: int | None = None
+        self.fixed_layer: int | None = None
+        self._waiting: tuple | None = None  # (round, pending indices, event)
+        self._index_of = {a.id: a.index for a in team}
+
+    # --- what the robot announces and knows -----------------------------------
+
+    def freeze_topology(self) -> None:
+        """Keep the tree of the first routing round (fixed-topology)."""
+        r = self.agent.router
+        self.fixed_layer = r.layer
+        self.fixed_access = None if r.access is None else self._index_of[r.access]
+
+    def announced_layer(self) -> int:
+        if self.algorithm == "fixed-topology" and self.fixed_layer is not None:
+            return self.fixed_layer
+        return self.agent.router.layer
+
+    def _access(self) -> int | None:
+        if self.algorithm == "collision-only":
+            return None
+        if self.algorithm == "fixed-topology":
+            return self.fixed_access
+        r = self.agent.router
+        if r.access is None or not r.connected:
+            return None
+        return self._index_of[r.access]
+
+    def _relays(self) -> list[int]:
+        """Other robots that relayed the current update from no deeper a layer
+        (handover candidates, `adaptive` only)."""
+        r = self.agent.router
+        if self.algorithm != "adaptive" or r.access is None or not r.connected:
+            return []
+        return sorted(self._index_of[m] for m, layer in r.known_relays().items() if layer <= r.layer)
+
+    def on_plan(self, msg: Plan) -> None:
+        j = self._index_of[msg.robot]
+        old = self.plans.get(j)
+        if old is None or msg.round >= old.round:
+            self.plans[j] = msg
+        if self._waiting is not None:
+            k, pending, event = self._waiting
+            if msg.round == k and j in pending:
+                pending.discard(j)
+                if not pending and not event.triggered:
+                    event.succeed()
+
+    def _prediction(self, j: int, seen_at: np.ndarray | None) -> Trajectory | None:
+        """What robot j will do: its latest plan while that covers now, else
+        standing where it was last seen (by the sensors or in its beacon)."""
+        plan = self.plans.get(j)
+        now = self.env.now
+        if plan is not None and plan.trajectory.t_end > now:
+            return plan.trajectory
+        if seen_at is not None:
+            return resting(seen_at, now)
+        info = self.agent.neighbours.get(self.team[j].id)
+        if info is not None and info.position is not None:
+            return resting(info.position, now)
+        if plan is not None:
+            return resting(plan.trajectory.end_state()[0], now)
+        return None
+
+    # --- the rounds -------------------------------------------------------------
+
+    def start_round(self, k: int) -> None:
+        if self.agent.alive:
+            self.env.process(self._round(k))
+
+    def _round(self, k: int):
+        agent, env = self.agent, self.env
+        me = agent.index
+        t_start = env.now
+        params = agent.spec.params
+        sensed = self._sensed(me)
+        positions = agent.kinematics.positions()
+        fresh = 2 * self.time.beacon_period
+        ranks, obstacles = {}, []
+        for j in sensed.tolist():
+            info = agent.neighbours.get(self.team[j].id)
+            if info is not None and t_start - info.heard_at <= fresh and info.layer is not None:
+                ranks[j] = Rank.of(self.team[j].id, info.layer, info.neighbours)
+            else:
+                obstacles.append(j)
+        me_rank = Rank.of(agent.id, *agent.announced)
+        col = collision_conflicts(me_rank, ranks)
+        com = communication_conflicts(self._access())
+        pending = {j for j in set(col) | set(com)
+                   if self.plans.get(j) is None or self.plans[j].round != k}
+        waited = len(pending)
+        if pending:
+            event = env.event()
+            self._waiting = (k, pending, event)
+            yield env.any_of([event, env.timeout(self.cfg.wait_fraction * self.time.Tc)])
+            self._waiting = None
+        missing = len(pending)
+        if not agent.alive:
+            return
+        avoid = []
+        for j in col + obstacles:
+            q = self._prediction(j, positions[j])
+            if q is not None:
+                avoid.append((q, params.radius + self.team[j].spec.params.radius))
+        near_options = []  # one communication constraint per option
+        for j in com + [m for m in self._relays() if m not in com]:
+            q = self._prediction(j, positions[j] if j in ranks or j in obstacles else None)
+            if q is not None:
+                near_options.append(((q, min(params.comm_range,
+                                             self.team[j].spec.params.comm_range)),))
+        if not near_options:
+            near_options = [()]
+        if self.cfg.compute_time > 0:
+            yield env.timeout(self.cfg.compute_time)
+            if not agent.alive:
+                return
+        t_ready = env.now
+        current = agent.kinematics.trajectory[me]
+        p, v, a = current.state(t_ready)
+        found = [solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
+                               self.cfg.knots, params.max_speed, params.max_accel,
+                               avoid=tuple(avoid), stay_near=near), warm=self.own)
+                 for near in near_options]
+        sol = min(found, key=lambda s: (not s.ok, s.cost))  # the best feasible plan
+        sol = dataclasses.replace(sol, seconds=sum(s.seconds for s in found),
+                                  iterations=sum(s.iterations for s in found))
+        if sol.ok:
+            self.own = sol.trajectory
+            end_p, end_v, _ = sol.trajectory.end_state_moving()
+            agent.kinematics.follow(me, then(sol.trajectory, braking_trajectory(
+                end_p, end_v, params.max_accel, sol.trajectory.t_end)))
+        prediction = self.own if self.own is not None and self.own.t_end > t_ready else current
+        agent.send(Plan(agent.id, k, prediction))
+        self.log.record(me, k, t_start, t_ready, sol.ok, waited, missing, sol.seconds,
+                        sol.iterations, sol.violation, len(avoid), len(near_options[0]))
