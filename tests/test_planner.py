@@ -62,7 +62,7 @@ def receding(goal, steps, avoid=(), near=(), start=(0.0, 0.0), Tc=0.5):
 
 def test_a_lone_robot_reaches_its_goal_within_its_limits():
     pieces, sols = receding((6.0, 2.0), 24)
-    t_end, (p, v, _) = pieces[-1][1], pieces[-1][2].state(pieces[-1][1])
+    p, v, _ = pieces[-1][2].state(pieces[-1][1])
     assert np.linalg.norm(p - [6.0, 2.0]) < 0.01 and np.linalg.norm(v) < 0.01
     for t0, t1, traj in pieces:
         _, V, A = dense(traj, t0, t1)
