@@ -179,7 +179,7 @@ def paper_runs():
 
 def test_adaptive_keeps_the_team_connected_and_apart(paper_runs):
     s = paper_runs["adaptive"]
-    assert s["feasible"] and s["comm_failure_pct"] == 0.0
+    assert s["feasible"] and s["comm_failure_pct"] == 0.0 and s["travel_time_s"] <= 10.0
     assert s["min_distance_m"] >= 0.30 and s["collisions"] == 0
     assert s["max_speed"] <= 1.0 + 1e-6 and s["max_accel"] <= 1.0 + 1e-6
 
@@ -187,7 +187,8 @@ def test_adaptive_keeps_the_team_connected_and_apart(paper_runs):
 def test_collision_only_loses_the_link_about_half_the_time(paper_runs):
     s = paper_runs["collision-only"]
     assert s["feasible"] and 40.0 <= s["comm_failure_pct"] <= 60.0
-    assert s["travel_time_s"] >= paper_runs["direct"]["travel_time_s"]
+    direct = paper_runs["direct"]["travel_time_s"]
+    assert direct <= s["travel_time_s"] <= direct + 0.5
 
 
 def test_fixed_topology_cannot_reach_the_goals(paper_runs):

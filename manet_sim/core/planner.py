@@ -13,7 +13,16 @@ the paper's |p(t0 + Tp) - goal|^2 plus two small terms:
 * the mean of |p(t) - goal|^2 over the horizon (``progress_weight``). With
   the terminal cost alone, "wait now, move later" costs the same as "move
   now" whenever the goal is in reach by the end of the horizon, and a
-  receding-horizon robot that always picks the former never arrives.
+  receding-horizon robot that always picks the former never arrives;
+* a look-ahead term on the cost-to-go (``lookahead`` = seconds, weight,
+  zone): from p(T) the robot is imagined heading straight for its goal at
+  full speed while each neighbour it avoids carries on at its predicted
+  velocity, and any approach closer than R_n + R_i + zone within that time
+  is penalised. The paper's cost-to-go ignores what lies between p(T) and
+  the goal; without this term a robot that meets a higher-priority one on
+  a converging course tends to run alongside it on the wrong side (the
+  cheapest end point within the horizon) instead of passing behind it, and
+  in scenario 1 robot 2 arrives 0.8 s late.
 
 Constraints, all inequalities:
 
@@ -25,8 +34,16 @@ Constraints, all inequalities:
   trajectory and <= min(Rbar_n, Rbar_j) to the access robot's, at every
   sample time.
 
+A robot setting off from rest (its first plan) may pick its initial
+acceleration freely (``free_acceleration``): a double integrator's
+acceleration is its input, and nothing before the mission fixes it.
+
 SciPy's SLSQP solves it with analytic Jacobians, vectorised over the sample
-times, warm-started from the previous plan. A neighbour's constraint is kept
+times, warm-started from the previous plan (carried on at its final velocity
+past its end); with neighbours to avoid it also starts once from a straight
+run at the goal and keeps the better result, since the warm start alone
+tends to keep a robot in whatever local optimum it was in. A neighbour's
+constraint is kept
 only at the sample times where it could bind: where even the robot's full
 speed from its current position cannot bring it within reach of the bound
 (``|q(t) - p0| - u_max (t - t0)`` clear of the minimum distance, say), the
@@ -78,8 +95,10 @@ class Problem:
     margins: Margins = field(default_factory=Margins)
     terminal_weights: tuple = (0.01, 0.001)  # s^2 on |v(T)|^2, s^4 on |a(T)|^2
     progress_weight: float = 0.5  # on the mean of |p(t) - goal|^2 over the horizon
+    free_acceleration: bool = False  # the initial acceleration is free (a start from rest)
     tolerance: float = 1e-4
     max_iterations: int = 60
+    lookahead: tuple = (2.0, 100.0, 0.3)  # (seconds, weight, zone m): see the module doc
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,23 +119,47 @@ class _Compiled:
     def __init__(self, pb: Problem, per_segment: int):
         m = pb.knots
         w = weights(m, pb.horizon, per_segment)
-        self.m = m
         self.h = pb.horizon / m
         self.tau = w.tau
-        fixed = initial_points(pb.position, pb.velocity, pb.acceleration, self.h)
+        self.free = pb.free_acceleration
+        acc0 = np.zeros(2) if self.free else pb.acceleration
+        fixed = initial_points(pb.position, pb.velocity, acc0, self.h)
         self.fixed = fixed
         self.wp, self.wv, self.wa = w.pos[:, 3:], w.vel[:, 3:], w.acc[:, 3:]
+        if self.free:
+            # the initial acceleration a0 becomes one more unknown "point":
+            # C_0..C_2 move with a0 by (h^2/3, -h^2/6, h^2/3)
+            self.a0_weights = np.array([1 / 3, -1 / 6, 1 / 3]) * self.h ** 2
+            self.wp, self.wv, self.wa = (np.hstack([(full[:, :3] @ self.a0_weights)[:, None], free])
+                                         for full, free in ((w.pos, self.wp), (w.vel, self.wv),
+                                                            (w.acc, self.wa)))
+        self.m = self.wp.shape[1]  # unknown points (each with x and y)
         self.p0 = w.pos[:, :3] @ fixed
         self.v0 = w.vel[:, :3] @ fixed
         self.a0 = w.acc[:, :3] @ fixed
         # Samples after t0 only: at t0 the state is given, and a constraint
-        # that no unknown can move only confuses the solver.
+        # that no unknown can move only confuses the solver (the acceleration
+        # at t0 is checked too when it is free).
         self.later = np.arange(1, len(w.tau))
-        self.brk = np.arange(per_segment, len(w.tau), per_segment)  # breakpoints after t0
+        first_brk = 0 if self.free else per_segment
+        self.brk = np.arange(first_brk, len(w.tau), per_segment)
         self._x = self._states = None
         times = pb.t0 + w.tau
         self.avoid = [(traj.sample(times)[0], d) for traj, d in pb.avoid]
         self.near = [(traj.sample(times)[0], d) for traj, d in pb.stay_near]
+        t_end = pb.t0 + pb.horizon
+        self.avoid_end = []
+        for traj, d in pb.avoid:
+            t_in = min(t_end, np.nextafter(traj.t_end, -np.inf))
+            qp, qv, _ = traj.state(t_in)
+            self.avoid_end.append((qp + qv * (t_end - t_in), qv, d))
+
+    def control(self, x: np.ndarray) -> np.ndarray:
+        """All M + 3 control points for unknowns x."""
+        X = x.reshape(self.m, 2)
+        if self.free:
+            return np.vstack([self.fixed + np.outer(self.a0_weights, X[0]), X[1:]])
+        return np.vstack([self.fixed, X])
 
     def states(self, x: np.ndarray):
         """Positions, velocities, accelerations at the samples for unknowns x
@@ -166,14 +209,36 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
     scale = 1.0 / max(reach * reach, 1e-9)
 
     wg = pb.progress_weight / len(later)
+    wp_T, wv_T, wa_T = c.wp[-1][:, None], wv_t * c.wv[-1][:, None], wa_t * c.wa[-1][:, None]
+    wp_lT = wp_l.T
+
+    ahead, w_ahead, zone = pb.lookahead
+    steps = np.linspace(0.0, ahead, 9)[1:] if w_ahead > 0 else np.zeros(0)
+    w_ahead /= max(len(steps), 1)
+    u = pb.max_speed
 
     def cost(x):
         p, v, a = c.states(x)
         e, vt, at = p[-1] - goal, v[-1], a[-1]
         el = p[later] - goal
         f = e @ e + wv_t * (vt @ vt) + wa_t * (at @ at) + wg * (el * el).sum()
-        g = 2 * (np.outer(c.wp[-1], e) + wv_t * np.outer(c.wv[-1], vt)
-                 + wa_t * np.outer(c.wa[-1], at) + wg * (wp_l.T @ el))
+        g = 2 * (wp_T * e + wv_T * vt + wa_T * at + wg * (wp_lT @ el))
+        if len(steps) and c.avoid_end:
+            # heading straight for the goal from p(T): would it run into anyone?
+            gap = goal - p[-1]
+            dist_g = max(float(np.hypot(*gap)), 1e-9)
+            head = gap / dist_g
+            dhead = -(np.eye(2) - np.outer(head, head)) / dist_g
+            for qp, qv, d in c.avoid_end:
+                rel = (p[-1] - qp)[None, :] + np.outer(steps, u * head - qv)
+                dist = np.sqrt((rel * rel).sum(1))
+                intrusion = np.maximum(d + zone - dist, 0.0)
+                if not intrusion.any():
+                    continue
+                f += w_ahead * (intrusion * intrusion).sum()
+                grad_rel = (-2 * w_ahead * intrusion / np.maximum(dist, 1e-12))[:, None] * rel
+                grad_p = grad_rel.sum(0) + (u * (grad_rel * steps[:, None]).sum(0)) @ dhead
+                g += wp_T * grad_p
         return f * scale, g.ravel() * scale
 
     def constraints(x):
@@ -198,24 +263,46 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
             parts.append(_jac(wp_l[live], p[live] - q, -1.0))
         return np.vstack(parts)
 
-    x0 = _initial_guess(pb, c, warm)
-    res = minimize(cost, x0, jac=True, method="SLSQP",
-                   constraints=[{"type": "ineq", "fun": constraints, "jac": constraints_jac}],
-                   options={"maxiter": pb.max_iterations, "ftol": 1e-7})
-    x = res.x if np.all(np.isfinite(res.x)) else x0
-    control = np.vstack([c.fixed, x.reshape(c.m, 2)])
-    traj = to_trajectory(control, pb.t0, pb.horizon)
-    violation = check(pb, traj)
-    return Solution(traj, control, bool(violation <= pb.tolerance), int(res.nit), violation,
-                    float(cost(x)[0]) / scale, str(res.message), time.perf_counter() - started)
+    starts = [_initial_guess(pb, c, warm)]
+    if pb.avoid and warm is not None:
+        starts.append(_initial_guess(pb, c, None, toward_goal=True))
+    best = None
+    iterations = 0
+    for x0 in starts:
+        res = minimize(cost, x0, jac=True, method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": constraints, "jac": constraints_jac}],
+                       options={"maxiter": pb.max_iterations, "ftol": 1e-7})
+        iterations += int(res.nit)
+        x = res.x if np.all(np.isfinite(res.x)) else x0
+        control = c.control(x)
+        traj = to_trajectory(control, pb.t0, pb.horizon)
+        violation = check(pb, traj)
+        found = (violation > pb.tolerance, float(cost(x)[0]) / scale, violation, traj, control,
+                 str(res.message))
+        if best is None or found[:2] < best[:2]:
+            best = found
+    failed, value, violation, traj, control, message = best
+    return Solution(traj, control, not failed, iterations, violation, value, message,
+                    time.perf_counter() - started)
 
 
-def _initial_guess(pb: Problem, c: _Compiled, warm: Trajectory | None) -> np.ndarray:
-    """Free control points that best fit the warm plan (or, without one, the
-    current motion continued at constant velocity), by least squares."""
+def _initial_guess(pb: Problem, c: _Compiled, warm: Trajectory | None,
+                   toward_goal: bool = False) -> np.ndarray:
+    """Free control points that best fit, by least squares, the warm plan (or,
+    without one, the current motion continued at constant velocity, or with
+    ``toward_goal`` a straight run at the goal at full speed)."""
     times = pb.t0 + c.tau
-    if warm is not None and warm.t_end > pb.t0:
-        target = warm.sample(times)[0]
+    if toward_goal:
+        gap = np.asarray(pb.goal, dtype=float) - pb.position
+        dist = float(np.hypot(*gap))
+        heading = gap / dist if dist > 0 else np.zeros(2)
+        target = pb.position + np.outer(np.minimum(c.tau * pb.max_speed, dist), heading)
+    elif warm is not None and warm.t_end > pb.t0:
+        # the warm plan, carried on at its final velocity past its end
+        target = warm.sample(np.minimum(times, warm.t_end))[0]
+        p_end, v_end, _ = warm.end_state_moving()
+        beyond = times > warm.t_end
+        target[beyond] = p_end + np.outer(times[beyond] - warm.t_end, v_end)
     else:
         target = np.asarray(pb.position) + np.outer(c.tau, pb.velocity)
     x, *_ = np.linalg.lstsq(c.wp, target - c.p0, rcond=None)

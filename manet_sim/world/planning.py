@@ -178,9 +178,12 @@ class RoundPlanner:
         t_ready = env.now
         current = agent.kinematics.trajectory[me]
         p, v, a = current.state(t_ready)
+        # a robot setting off from rest may pick its first acceleration freely
+        from_rest = self.own is None and not np.any(v) and not np.any(a)
         found = [solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
                                self.cfg.knots, params.max_speed, params.max_accel,
-                               avoid=tuple(avoid), stay_near=near), warm=self.own)
+                               avoid=tuple(avoid), stay_near=near, free_acceleration=from_rest),
+                       warm=self.own)
                  for near in near_options]
         sol = min(found, key=lambda s: (not s.ok, s.cost))  # the best feasible plan
         sol = dataclasses.replace(sol, seconds=sum(s.seconds for s in found),
