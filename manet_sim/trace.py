@@ -76,23 +76,26 @@ class RoundLog:
     def __init__(self):
         self.rows: list[tuple] = []
 
-    def record(self, robot: int, round_: int, t_start: float, t_ready: float, ok: bool,
+    def record(self, robot: int, round_: int, t_start: float, t_ready: float, status: str,
                waited: int, missing: int, seconds: float, iterations: int, violation: float,
                avoid: int, near: int) -> None:
-        self.rows.append((robot, round_, t_start, t_ready, "ok" if ok else "failed", waited,
+        """``status``: ok, relaxed (in range was impossible) or failed."""
+        self.rows.append((robot, round_, t_start, t_ready, status, waited,
                           missing, 1000.0 * seconds, iterations, violation, avoid, near))
 
     def solver_stats(self) -> dict:
-        """solves, median and p90 solve time (ms, wall clock), failures, and
-        stale rounds (a predecessor's plan for the round never came)."""
+        """solves, median and p90 solve time (ms, wall clock), failures (no
+        plan met every constraint: relaxed or failed rounds), relaxed rounds,
+        and stale rounds (a predecessor's plan for the round never came)."""
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
-                    "stale_rounds": 0, "max_violation": None}
+                    "relaxed": 0, "stale_rounds": 0, "max_violation": None}
         ms = np.array([r[7] for r in self.rows])
         return {"solves": len(self.rows),
                 "median_ms": round(float(np.median(ms)), 3),
                 "p90_ms": round(float(np.percentile(ms, 90)), 3),
-                "failures": sum(r[4] == "failed" for r in self.rows),
+                "failures": sum(r[4] != "ok" for r in self.rows),
+                "relaxed": sum(r[4] == "relaxed" for r in self.rows),
                 "stale_rounds": sum(r[6] > 0 for r in self.rows),
                 "max_violation": float(max(r[9] for r in self.rows))}
 

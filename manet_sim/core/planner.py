@@ -74,7 +74,7 @@ class Margins:
     speed: float = 1e-3       # relative
     accel: float = 1e-3       # relative
     collision: float = 0.01   # m added to R_n + R_i
-    comm: float = 0.02        # m taken off min(Rbar_n, Rbar_j)
+    comm: float = 0.02   # m taken off min(Rbar_n, Rbar_j)
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +96,7 @@ class Problem:
     terminal_weights: tuple = (0.01, 0.001)  # s^2 on |v(T)|^2, s^4 on |a(T)|^2
     progress_weight: float = 0.5  # on the mean of |p(t) - goal|^2 over the horizon
     free_acceleration: bool = False  # the initial acceleration is free (a start from rest)
+    soft_near: bool = False  # stay_near as a steep penalty instead of constraints (relaxed)
     tolerance: float = 1e-4
     max_iterations: int = 60
     lookahead: tuple = (2.0, 100.0, 0.3)  # (seconds, weight, zone m): see the module doc
@@ -173,6 +174,9 @@ class _Compiled:
         return self._states
 
 
+RELAXED_WEIGHT = 1000.0  # on the mean squared excess over the range, in the relaxed form
+
+
 def _jac(w: np.ndarray, d: np.ndarray, scale: float) -> np.ndarray:
     """Rows d/dX of scale * |d_s|^2 where d_s = w_s @ X + const."""
     return (scale * 2.0) * (w[:, :, None] * d[:, None, :]).reshape(len(w), -1)
@@ -197,12 +201,16 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
         live = np.linalg.norm(q - start, axis=1) - reach < d + mg.collision + 1e-6
         if live.any():
             avoid.append((live, q[live], (d + mg.collision) ** 2))
+    soft = []  # (q, bound): the relaxed form, a penalty on the excess
     for q, d in c.near:
         q = q[later]
         bound = max(d - mg.comm, 0.0)
         live = np.linalg.norm(q - start, axis=1) + reach > bound - 1e-6
-        if live.any():
+        if pb.soft_near:
+            soft.append((q, bound))
+        elif live.any():
             near.append((live, q[live], bound ** 2))
+    w_soft = RELAXED_WEIGHT / len(later)
     wa_b, wv_l, wp_l = c.wa[c.brk], c.wv[later], c.wp[later]
     # SLSQP behaves best when the cost is of the order of the constraints
     reach = pb.max_speed * pb.horizon
@@ -223,6 +231,12 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
         el = p[later] - goal
         f = e @ e + wv_t * (vt @ vt) + wa_t * (at @ at) + wg * (el * el).sum()
         g = 2 * (wp_T * e + wv_T * vt + wa_T * at + wg * (wp_lT @ el))
+        for q, bound in soft:
+            diff = p[later] - q
+            dist = np.sqrt((diff * diff).sum(1))
+            excess = np.maximum(dist - bound, 0.0)
+            f += w_soft * (excess * excess).sum()
+            g += wp_lT @ (diff * (2 * w_soft * excess / np.maximum(dist, 1e-12))[:, None])
         if len(steps) and c.avoid_end:
             # heading straight for the goal from p(T): would it run into anyone?
             gap = goal - p[-1]
@@ -266,9 +280,11 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
     starts = [_initial_guess(pb, c, warm)]
     if pb.avoid and warm is not None:
         starts.append(_initial_guess(pb, c, None, toward_goal=True))
+    fallbacks = [_initial_guess(pb, c, None), _initial_guess(pb, c, None, toward_goal=True)]
     best = None
     iterations = 0
-    for x0 in starts:
+    while starts:
+        x0 = starts.pop(0)
         res = minimize(cost, x0, jac=True, method="SLSQP",
                        constraints=[{"type": "ineq", "fun": constraints, "jac": constraints_jac}],
                        options={"maxiter": pb.max_iterations, "ftol": 1e-7})
@@ -281,6 +297,8 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
                  str(res.message))
         if best is None or found[:2] < best[:2]:
             best = found
+        if not starts and best[0] and fallbacks:  # nothing feasible yet: try cold starts
+            starts.append(fallbacks.pop(0))
     failed, value, violation, traj, control, message = best
     return Solution(traj, control, not failed, iterations, violation, value, message,
                     time.perf_counter() - started)
@@ -310,7 +328,8 @@ def _initial_guess(pb: Problem, c: _Compiled, warm: Trajectory | None,
 
 
 def check(pb: Problem, traj: Trajectory) -> float:
-    """The largest excess over any true bound on a dense grid (0 if none)."""
+    """The largest excess over any true bound on a dense grid (0 if none);
+    in the relaxed form (``soft_near``) the range is not a bound."""
     c = _Compiled(pb, pb.samples * pb.check)
     times = pb.t0 + c.tau
     p, v, a = traj.sample(times)
@@ -318,6 +337,7 @@ def check(pb: Problem, traj: Trajectory) -> float:
              np.linalg.norm(a, axis=1).max() - pb.max_accel]
     for q, d in c.avoid:
         worst.append(d - np.linalg.norm(p - q, axis=1).min())
-    for q, d in c.near:
-        worst.append(np.linalg.norm(p - q, axis=1).max() - d)
+    if not pb.soft_near:
+        for q, d in c.near:
+            worst.append(np.linalg.norm(p - q, axis=1).max() - d)
     return max(0.0, float(max(worst)))

@@ -12,8 +12,13 @@ At each round k (local time k·Tc) the robot
    against with the latest prediction known of it (a stale round);
 3. after ``compute_time``, solves P_n from its state at that moment on its
    current trajectory, follows the new plan from then on and broadcasts it.
-   A failed solve keeps the current trajectory (the tail of the previous
-   plan, then braking at a_max) and broadcasts that as its prediction.
+   If no plan keeps the robot in range of its access robot, it solves the
+   relaxed problem (the range as a steep penalty, everything else hard) and
+   follows that (a *relaxed* round): a robot whose parent swerves away stays
+   as close as it can instead of drifting off. If even that fails, the round
+   has failed: the robot keeps its current trajectory (the tail of the
+   previous plan, then braking at a_max) and broadcasts that as its
+   prediction.
 
 Handover (`adaptive` only). With hard constraints and first-arrival routing
 a robot tied to its access robot can never leave that robot's range, so the
@@ -186,6 +191,17 @@ class RoundPlanner:
                        warm=self.own)
                  for near in near_options]
         sol = min(found, key=lambda s: (not s.ok, s.cost))  # the best feasible plan
+        status = "ok" if sol.ok else "failed"
+        if not sol.ok and near_options[0]:
+            # No plan keeps the robot in range: stay as close as the hard
+            # constraints allow instead of drifting off on the old plan.
+            relaxed = solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
+                                    self.cfg.knots, params.max_speed, params.max_accel,
+                                    avoid=tuple(avoid), stay_near=near_options[0],
+                                    free_acceleration=from_rest, soft_near=True), warm=self.own)
+            found.append(relaxed)
+            if relaxed.ok:
+                sol, status = relaxed, "relaxed"
         sol = dataclasses.replace(sol, seconds=sum(s.seconds for s in found),
                                   iterations=sum(s.iterations for s in found))
         if sol.ok:
@@ -195,5 +211,5 @@ class RoundPlanner:
                 end_p, end_v, params.max_accel, sol.trajectory.t_end)))
         prediction = self.own if self.own is not None and self.own.t_end > t_ready else current
         agent.send(Plan(agent.id, k, prediction))
-        self.log.record(me, k, t_start, t_ready, sol.ok, waited, missing, sol.seconds,
+        self.log.record(me, k, t_start, t_ready, status, waited, missing, sol.seconds,
                         sol.iterations, sol.violation, len(avoid), len(near_options[0]))
