@@ -166,7 +166,7 @@ class _Compiled:
         """Positions, velocities, accelerations at the samples for unknowns x
         (the solver asks for cost, constraints and Jacobian at one x in turn,
         so the last result is kept)."""
-        if self._x is not None and np.array_equal(x, self._x):
+        if self._x is not None and (x == self._x).all():
             return self._states
         X = x.reshape(self.m, 2)
         self._x = x.copy()
@@ -174,6 +174,7 @@ class _Compiled:
         return self._states
 
 
+MULTISTART = True
 RELAXED_WEIGHT = 1000.0  # on the mean squared excess over the range, in the relaxed form
 
 
@@ -237,22 +238,30 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
             excess = np.maximum(dist - bound, 0.0)
             f += w_soft * (excess * excess).sum()
             g += wp_lT @ (diff * (2 * w_soft * excess / np.maximum(dist, 1e-12))[:, None])
-        if len(steps) and c.avoid_end:
-            # heading straight for the goal from p(T): would it run into anyone?
-            gap = goal - p[-1]
-            dist_g = max(float(np.hypot(*gap)), 1e-9)
-            head = gap / dist_g
-            dhead = -(np.eye(2) - np.outer(head, head)) / dist_g
-            for qp, qv, d in c.avoid_end:
-                rel = (p[-1] - qp)[None, :] + np.outer(steps, u * head - qv)
-                dist = np.sqrt((rel * rel).sum(1))
-                intrusion = np.maximum(d + zone - dist, 0.0)
-                if not intrusion.any():
-                    continue
-                f += w_ahead * (intrusion * intrusion).sum()
-                grad_rel = (-2 * w_ahead * intrusion / np.maximum(dist, 1e-12))[:, None] * rel
-                grad_p = grad_rel.sum(0) + (u * (grad_rel * steps[:, None]).sum(0)) @ dhead
-                g += wp_T * grad_p
+        f_ahead, g_ahead = look_ahead(p[-1])
+        return (f + f_ahead) * scale, (g + wp_T * g_ahead).ravel() * scale
+
+    def look_ahead(p_end):
+        """The look-ahead cost-to-go: from p(T) head straight for the goal
+        while each avoided neighbour carries on; penalise coming close."""
+        f, g = 0.0, np.zeros(2)
+        if not (len(steps) and c.avoid_end):
+            return f, g
+        gap = goal - p_end
+        dist_g = max(float(np.hypot(*gap)), 1e-9)
+        head = gap / dist_g
+        dhead = -(np.eye(2) - np.outer(head, head)) / dist_g
+        for qp, qv, d in c.avoid_end:
+            rel = (p_end - qp)[None, :] + np.outer(steps, u * head - qv)
+            dist = np.sqrt((rel * rel).sum(1))
+            intrusion = np.maximum(d + zone - dist, 0.0)
+            if not intrusion.any():
+                continue
+            f += w_ahead * (intrusion * intrusion).sum()
+            grad_rel = (-2 * w_ahead * intrusion / np.maximum(dist, 1e-12))[:, None] * rel
+            g = g + grad_rel.sum(0) + (u * (grad_rel * steps[:, None]).sum(0)) @ dhead
+        return f, g
+
         return f * scale, g.ravel() * scale
 
     def constraints(x):
@@ -278,16 +287,23 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
         return np.vstack(parts)
 
     starts = [_initial_guess(pb, c, warm)]
-    if pb.avoid and warm is not None:
-        starts.append(_initial_guess(pb, c, None, toward_goal=True))
-    fallbacks = [_initial_guess(pb, c, None), _initial_guess(pb, c, None, toward_goal=True)]
+    second = MULTISTART and bool(pb.avoid) and warm is not None
+    fallbacks = [lambda: _initial_guess(pb, c, None),
+                 lambda: _initial_guess(pb, c, None, toward_goal=True)]
     best = None
     iterations = 0
+    def keeps_clear(x) -> bool:
+        """No neighbour comes near this plan, nor its look-ahead."""
+        p = c.states(x)[0][later]
+        near_any = any(((p[live] - q) ** 2).sum(1).min() < (np.sqrt(d2) + zone) ** 2
+                       for live, q, d2 in avoid)
+        return not near_any and look_ahead(c.states(x)[0][-1])[0] == 0.0
+
     while starts:
         x0 = starts.pop(0)
         res = minimize(cost, x0, jac=True, method="SLSQP",
                        constraints=[{"type": "ineq", "fun": constraints, "jac": constraints_jac}],
-                       options={"maxiter": pb.max_iterations, "ftol": 1e-7})
+                       options={"maxiter": pb.max_iterations, "ftol": 1e-6})
         iterations += int(res.nit)
         x = res.x if np.all(np.isfinite(res.x)) else x0
         control = c.control(x)
@@ -297,8 +313,12 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
                  str(res.message))
         if best is None or found[:2] < best[:2]:
             best = found
+        if second:
+            second = False
+            if not keeps_clear(x):  # a neighbour shaped this plan: try the other side too
+                starts.append(_initial_guess(pb, c, None, toward_goal=True))
         if not starts and best[0] and fallbacks:  # nothing feasible yet: try cold starts
-            starts.append(fallbacks.pop(0))
+            starts.append(fallbacks.pop(0)())
     failed, value, violation, traj, control, message = best
     return Solution(traj, control, not failed, iterations, violation, value, message,
                     time.perf_counter() - started)
