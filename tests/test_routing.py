@@ -36,13 +36,13 @@ def test_pure_router_reproduces_example_1():
     assert [(m.update, m.layer, m.sender) for m in step1] == [(2, 1, 0)]
     step2 = r[1].on_sync(step1[0], 1.0)
     assert [(m.update, m.layer, m.sender) for m in step2] == [(2, 2, 1)]
-    assert r[0].on_sync(step2[0], 1.0) == []        # A0 ignores
+    assert r[0].on_sync(step2[0], 1.0) == ()        # A0 ignores
     step3 = r[2].on_sync(step2[0], 1.0)
     assert [(m.update, m.layer, m.sender) for m in step3] == [(2, 3, 2)]
-    assert r[1].on_sync(step3[0], 1.0) == []        # A1 ignores
+    assert r[1].on_sync(step3[0], 1.0) == ()        # A1 ignores
     step4 = r[3].on_sync(step3[0], 1.0)
     assert [(m.update, m.layer, m.sender) for m in step4] == [(2, 4, 3)]
-    assert r[2].on_sync(step4[0], 1.0) == []        # A2 ignores
+    assert r[2].on_sync(step4[0], 1.0) == ()        # A2 ignores
     assert [(r[i].layer, r[i].access, r[i].update) for i in order] == \
         [(0, None, 2), (1, 0, 2), (2, 1, 2), (3, 2, 2)]  # Fig. 3
 
@@ -50,7 +50,7 @@ def test_pure_router_reproduces_example_1():
 def test_stale_copies_are_never_adopted():
     r = Router(1, (0, 1, 2), leader=0, Ts=1.0)
     r.on_sync(Sync(0, 5, 0, 0, 2, 2), 5.0)
-    assert r.on_sync(Sync(0, 4, 0, 0, 1, 0), 5.1) == []  # older, though shorter
+    assert r.on_sync(Sync(0, 4, 0, 0, 1, 0), 5.1) == ()  # older, though shorter
     assert (r.layer, r.access, r.update) == (2, 2, 5)
 
 
@@ -59,14 +59,14 @@ def test_timer_disconnects_then_succession_elects():
     b = Router("b", order, leader="a", Ts=1.0, timeout=1.5, election=2.0)
     b.on_sync(Sync(0, 3, 0, "a", 1, "a"), 3.0)
     assert b.deadline == 4.5
-    assert b.on_deadline(4.5) == [] and (b.layer, b.access, b.connected) == (3, None, False)
+    assert b.on_deadline(4.5) == () and (b.layer, b.access, b.connected) == (3, None, False)
     assert b.deadline == 5.0
     out = b.on_deadline(5.0, peers_heard=1)  # b is the first successor of a
     assert b.is_leader and out == [Sync(0, 4, 1, "b", 1, "b")]
     c = Router("c", order, leader="a", Ts=1.0, timeout=1.5, election=2.0)
     c.on_sync(Sync(0, 3, 0, "a", 2, "b"), 3.0)
     c.on_deadline(4.5)
-    assert c.on_deadline(5.0) == [] and not c.is_leader  # b's turn, not c's
+    assert c.on_deadline(5.0) == () and not c.is_leader  # b's turn, not c's
     c.on_sync(out[0], 5.0)
     assert (c.leader, c.layer, c.access) == ("b", 1, "b")
     # the designated leader's next round outranks b: b steps down
@@ -77,7 +77,7 @@ def test_a_robot_alone_never_elects_itself():
     b = Router("b", ("a", "b"), leader="a", Ts=1.0)
     b.on_sync(Sync(0, 1, 0, "a", 1, "a"), 1.0)
     b.on_deadline(2.5)
-    assert b.on_deadline(3.0, peers_heard=0) == [] and not b.is_leader
+    assert b.on_deadline(3.0, peers_heard=0) == () and not b.is_leader
 
 
 def test_leader_change_opens_a_new_term():
@@ -88,7 +88,7 @@ def test_leader_change_opens_a_new_term():
     assert out[0].term == 1 and b.is_leader
     a.on_sync(out[0], 3.5)
     assert not a.is_leader and (a.leader, a.access, a.layer) == ("b", "b", 1)
-    assert a.on_sync(Sync(0, 9, 0, "a", 1, "a"), 4.0) == []  # an old term never wins
+    assert a.on_sync(Sync(0, 9, 0, "a", 1, "a"), 4.0) == ()  # an old term never wins
 
 
 # --- Example 1 over the simulated radio -------------------------------------------

@@ -67,6 +67,9 @@ class Sync:
         return (self.term, self.update, -self.precedence)
 
 
+NOTHING: tuple = ()  # what an event that sends nothing returns
+
+
 @dataclass(frozen=True, slots=True)
 class RoutingState:
     """A robot's routing database at one instant."""
@@ -135,26 +138,31 @@ class Router:
 
     # --- events -------------------------------------------------------------
 
-    def leader_tick(self, k: int, now: float) -> list[Sync]:
+    def leader_tick(self, k: int, now: float) -> "list[Sync] | tuple[()]":
         """The leader's Ts-periodic tick k: Update = k+1, broadcast (Algorithm 1)."""
         if not self.is_leader:
-            return []
+            return NOTHING
         self.update = max(k + 1, self.update + 1)
         return [self._own_sync()]
 
-    def on_sync(self, msg: Sync, now: float) -> list[Sync]:
+    def on_sync(self, msg: Sync, now: float) -> "list[Sync] | tuple[()]":
         """Algorithm 2: adopt a newer update and rebroadcast it; ignore the rest."""
-        if self.term is not None:
-            key = (msg.term, msg.update, -msg.precedence)
-            mine = (self.term, self.update, -self.precedence)
-            if key < mine:
-                return []
-            if key == mine:  # a copy of what it has: note who else can relay it
-                if msg.sender != self.access:
-                    self.relays[msg.sender] = msg.layer - 1
-                return []
+        term = self.term
+        if term is not None:  # the common case first, kept short: a copy of what it has
+            if msg.term < term:
+                return NOTHING
+            if msg.term == term:
+                if msg.update < self.update:
+                    return NOTHING
+                if msg.update == self.update:
+                    if msg.precedence > self.precedence:
+                        return NOTHING
+                    if msg.precedence == self.precedence:
+                        if msg.sender != self.access:  # note who else can relay it
+                            self.relays[msg.sender] = msg.layer - 1
+                        return NOTHING
         if msg.sender == self.me or msg.leader not in self._rank:
-            return []
+            return NOTHING
         self.is_leader = False
         self.term, self.update, self.precedence = msg.term, msg.update, msg.precedence
         self.leader, self.layer, self.access = msg.leader, msg.layer, msg.sender
@@ -164,7 +172,7 @@ class Router:
         self._schedule()
         return [Sync(msg.term, msg.update, msg.precedence, msg.leader, msg.layer + 1, self.me)]
 
-    def on_deadline(self, now: float, peers_heard: int = 1) -> list[Sync]:
+    def on_deadline(self, now: float, peers_heard: int = 1) -> "list[Sync] | tuple[()]":
         """The robot's own timer: declare itself disconnected, then pass the
         leadership down the team's order until someone holds it.
 
@@ -173,13 +181,13 @@ class Router:
         that they are still around).
         """
         if self.deadline is None or now < self.deadline - 1e-9 or self.is_leader:
-            return []
+            return NOTHING
         if self.connected:
             self.connected = False
             self.layer, self.access = self.n, None
             self.relays, self.last_relays = {}, {}
             self._schedule()
-            return []
+            return NOTHING
         self._passed += 1
         precedence = self.precedence + self._passed
         designated = self._rank[self.leader] - self.precedence
@@ -190,12 +198,12 @@ class Router:
             self._schedule()
         else:
             self.deadline = None
-        return []
+        return NOTHING
 
-    def become_leader(self, now: float) -> list[Sync]:
+    def become_leader(self, now: float) -> "list[Sync] | tuple[()]":
         """A scheduled leader change: this robot leads a new term from now on."""
         if self.is_leader and self.precedence == 0:
-            return []
+            return NOTHING
         self._lead(term=(self.term or 0) + 1, precedence=0, update=(self.update or 0) + 1)
         return [self._own_sync()]
 

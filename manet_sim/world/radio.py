@@ -60,7 +60,8 @@ class Radio:
         self._delay = delay_sampler(delay, stream(seed, "radio.delay"))
         self._loss = float(loss)
         self._loss_rng = stream(seed, "radio.loss")
-        self._handlers: list[Handlers | None] = [None] * n
+        self._n = n
+        self._handlers: dict[type, list] = {}  # message class -> callable per robot (or None)
         self._in_range: list[tuple | None] = [None] * n  # per sender: (epoch, idx, list, d2)
         self._up = np.ones(n, dtype=bool)
         self._up_version = 0
@@ -70,7 +71,8 @@ class Radio:
     def attach(self, i: int, handlers: Handlers) -> None:
         """At every delivery to robot i, ``handlers[type(message)](message)``
         is called; a message of a type robot i has no handler for is dropped."""
-        self._handlers[i] = handlers
+        for kind, fn in handlers.items():
+            self._handlers.setdefault(kind, [None] * self._n)[i] = fn
 
     def set_up(self, i: int, up: bool) -> None:
         """Switch robot i's radio on or off; a radio that is off hears nothing."""
@@ -114,9 +116,9 @@ class Radio:
         if lost is not None:
             keep = ~lost
             targets = receivers[keep].tolist()
-            if np.ndim(delays):
+            if not isinstance(delays, float):
                 delays = delays[keep]
-        if np.ndim(delays) == 0:
+        if isinstance(delays, float):
             timeout(delays, (targets, message)).callbacks.append(self._deliver_all)
         else:
             for j, d in zip(targets, delays.tolist()):
@@ -124,15 +126,16 @@ class Radio:
 
     def _deliver_all(self, event) -> None:
         targets, message = event._value
-        kind = type(message)
-        handlers = self._handlers
+        handlers = self._handlers.get(type(message))
+        if handlers is None:
+            return
         for j in targets:
-            table = handlers[j]
-            if table is not None and kind in table:
-                table[kind](message)
+            fn = handlers[j]
+            if fn is not None:
+                fn(message)
 
     def _deliver(self, event) -> None:
         j, message = event._value
-        table = self._handlers[j]
-        if table is not None and type(message) in table:
-            table[type(message)](message)
+        handlers = self._handlers.get(type(message))
+        if handlers is not None and handlers[j] is not None:
+            handlers[j](message)
