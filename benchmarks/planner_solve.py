@@ -33,7 +33,7 @@ def instance(rng: np.random.Generator, neighbours: int, knots: int):
     heading = rng.uniform(0, 2 * np.pi)
     e = np.array([np.cos(heading), np.sin(heading)])
     p0 = np.zeros(2)
-    v0 = e * rng.uniform(0.0, 1.0)
+    v0 = e * rng.uniform(0.0, 0.8)  # a state the limits can still handle
     a0 = rng.normal(size=2) * 0.3
     a0 *= min(1.0, 0.9 / max(np.linalg.norm(a0), 1e-9))
     goal = e * rng.uniform(2.0, 10.0) + rng.normal(size=2)

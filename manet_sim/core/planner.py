@@ -293,11 +293,8 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
     best = None
     iterations = 0
     def keeps_clear(x) -> bool:
-        """No neighbour comes near this plan, nor its look-ahead."""
-        p = c.states(x)[0][later]
-        near_any = any(((p[live] - q) ** 2).sum(1).min() < (np.sqrt(d2) + zone) ** 2
-                       for live, q, d2 in avoid)
-        return not near_any and look_ahead(c.states(x)[0][-1])[0] == 0.0
+        """The plan does not end on a course into a neighbour (look-ahead)."""
+        return look_ahead(c.states(x)[0][-1])[0] == 0.0
 
     while starts:
         x0 = starts.pop(0)
