@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import simpy
+from baseline import bare_flood, neighbour_lists
 
-from manet_sim.core.geometry import in_range, squared_distances
 from manet_sim.core.trajectory import resting
 from manet_sim.scenario.model import ConstantDelay
 from manet_sim.trace import MessageLog
@@ -46,43 +46,8 @@ def layout(kind: str, n: int) -> tuple[np.ndarray, float]:
     return np.c_[idx % side, idx // side].astype(float), 1.05  # 4-neighbour grid
 
 
-def neighbour_lists(points: np.ndarray, rng: float) -> list[list[int]]:
-    out = []
-    for i in range(len(points)):
-        mask = in_range(squared_distances(points, i), rng, rng)
-        mask[i] = False
-        out.append(np.flatnonzero(mask).tolist())
-    return out
-
-
-def bare_flood(points, rng, floods) -> tuple[int, float]:
-    env = simpy.Environment()
-    nbrs = neighbour_lists(points, rng)
-    seen = [-1] * len(points)
-    count = 0
-
-    def broadcast(i, f):
-        for j in nbrs[i]:
-            env.timeout(DELAY, (j, f)).callbacks.append(deliver)
-
-    def deliver(ev):
-        nonlocal count
-        count += 1
-        j, f = ev._value
-        if seen[j] != f:
-            seen[j] = f
-            broadcast(j, f)
-
-    def source():
-        for f in range(floods):
-            seen[0] = f
-            broadcast(0, f)
-            yield env.timeout(1.0)
-
-    env.process(source())
-    t0 = time.perf_counter()
-    env.run()
-    return count, time.perf_counter() - t0
+def bare_run(points, rng, floods) -> tuple[int, float]:
+    return bare_flood(neighbour_lists(points, rng), floods, 1.0, DELAY)
 
 
 def radio_flood(points, rng, floods) -> tuple[int, float]:
@@ -135,7 +100,7 @@ def main() -> None:
             floods = max(1, TARGET_DELIVERIES // per_flood)
             bare, ours = [], []
             for _ in range(args.repeats):
-                c_b, t_b = bare_flood(points, rng, floods)
+                c_b, t_b = bare_run(points, rng, floods)
                 c_r, t_r = radio_flood(points, rng, floods)
                 assert c_b == c_r == per_flood * floods, (c_b, c_r, per_flood * floods)
                 bare.append(c_b / t_b)

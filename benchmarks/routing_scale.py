@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 import simpy
+from baseline import bare_flood, neighbour_lists
 
-from manet_sim.core.geometry import in_range, squared_distances
 from manet_sim.core.motion import direct_trajectory
 from manet_sim.core.routing import Router
 from manet_sim.core.streams import stream
@@ -78,46 +78,12 @@ def routing_run(n: int, seconds: float, seed: int = 0) -> dict:
     delivered = sum(c["delivered"] for c in log.counts(seconds).values())
     events = next(env._eid)  # events scheduled: a SimPy internal counter
     rounds = int(seconds / TS) + 1
-    bare = bare_flood(starts, rounds)
+    count, seconds = bare_flood(neighbour_lists(starts, RANGE), rounds, TS, DELAY)
+    bare = count / seconds
     return {"n": n, "wall_s": wall, "events": events, "delivered": delivered,
             "broadcasts": len(log), "sim_per_wall": seconds / wall,
             "bare_deliveries_per_s": bare, "peak_mib": resource.getrusage(
                 resource.RUSAGE_SELF).ru_maxrss / 1024}
-
-
-def bare_flood(points: np.ndarray, rounds: int) -> float:
-    env = simpy.Environment()
-    n = len(points)
-    nbrs = []
-    for i in range(n):
-        mask = in_range(squared_distances(points, i), RANGE, RANGE)
-        mask[i] = False
-        nbrs.append(np.flatnonzero(mask).tolist())
-    seen = [-1] * n
-    count = 0
-
-    def broadcast(i, f):
-        for j in nbrs[i]:
-            env.timeout(DELAY, (j, f)).callbacks.append(deliver)
-
-    def deliver(ev):
-        nonlocal count
-        count += 1
-        j, f = ev._value
-        if seen[j] != f:
-            seen[j] = f
-            broadcast(j, f)
-
-    def source():
-        for f in range(rounds):
-            seen[0] = f
-            broadcast(0, f)
-            yield env.timeout(TS)
-
-    env.process(source())
-    t0 = time.perf_counter()
-    env.run()
-    return count / (time.perf_counter() - t0)
 
 
 def main() -> None:

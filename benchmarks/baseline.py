@@ -1,0 +1,54 @@
+"""The baseline both network benchmarks measure against: a bare SimPy flood.
+
+Robot 0 starts a flood every ``period``; each robot passes on the first copy
+of each flood it hears to its precomputed neighbours, one timeout plus one
+callback per delivery and nothing else (no range checks, no protocol).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import simpy
+
+from manet_sim.core.geometry import in_range, squared_distances
+
+
+def neighbour_lists(points: np.ndarray, comm_range: float) -> list[list[int]]:
+    out = []
+    for i in range(len(points)):
+        mask = in_range(squared_distances(points, i), comm_range, comm_range)
+        mask[i] = False
+        out.append(np.flatnonzero(mask).tolist())
+    return out
+
+
+def bare_flood(nbrs: list[list[int]], floods: int, period: float, delay: float) -> tuple[int, float]:
+    """Run the floods; return (deliveries, wall seconds)."""
+    env = simpy.Environment()
+    seen = [-1] * len(nbrs)
+    count = 0
+
+    def broadcast(i, f):
+        for j in nbrs[i]:
+            env.timeout(delay, (j, f)).callbacks.append(deliver)
+
+    def deliver(ev):
+        nonlocal count
+        count += 1
+        j, f = ev._value
+        if seen[j] != f:
+            seen[j] = f
+            broadcast(j, f)
+
+    def source():
+        for f in range(floods):
+            seen[0] = f
+            broadcast(0, f)
+            yield env.timeout(period)
+
+    env.process(source())
+    t0 = time.perf_counter()
+    env.run()
+    return count, time.perf_counter() - t0
