@@ -78,8 +78,8 @@ def routing_run(n: int, seconds: float, seed: int = 0) -> dict:
     delivered = sum(c["delivered"] for c in log.counts(seconds).values())
     events = next(env._eid)  # events scheduled: a SimPy internal counter
     rounds = int(seconds / TS) + 1
-    count, seconds = bare_flood(neighbour_lists(starts, RANGE), rounds, TS, DELAY)
-    bare = count / seconds
+    bare_count, bare_seconds = bare_flood(neighbour_lists(starts, RANGE), rounds, TS, DELAY)
+    bare = bare_count / bare_seconds
     return {"n": n, "wall_s": wall, "events": events, "delivered": delivered,
             "broadcasts": len(log), "sim_per_wall": seconds / wall,
             "bare_deliveries_per_s": bare, "peak_mib": resource.getrusage(
