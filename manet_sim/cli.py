@@ -35,6 +35,17 @@ def _seed(text: str) -> int:
     return value
 
 
+def _algorithms(text: str) -> tuple[str, ...]:
+    names = tuple(a.strip() for a in text.split(",") if a.strip())
+    bad = [a for a in names if a not in ALGORITHMS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"expected a comma-separated list of {', '.join(ALGORITHMS)}, got {text!r}")
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"expected each algorithm once, got {text!r}")
+    return names
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="manet-sim",
@@ -52,6 +63,19 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write into --out even if it already holds files")
     run.add_argument("--json", action="store_true",
                      help="print the summary object alone, as JSON")
+
+    cmp = sub.add_parser("compare", help="run several algorithms on one scenario, side by side")
+    cmp.add_argument("file", metavar="FILE", help="scenario YAML file")
+    cmp.add_argument("--algorithms", type=_algorithms,
+                     default=("collision-only", "fixed-topology", "adaptive"),
+                     help="comma-separated list (default: collision-only,fixed-topology,adaptive)")
+    cmp.add_argument("--seed", type=_seed, help="override the scenario's seed")
+    cmp.add_argument("--out", metavar="DIR", type=Path,
+                     help="also write each run's files into DIR/ALGORITHM/")
+    cmp.add_argument("--force", action="store_true",
+                     help="write into --out even if it already holds files")
+    cmp.add_argument("--json", action="store_true",
+                     help="print {scenario, seed, runs: [summary, ...]} as JSON")
 
     val = sub.add_parser("validate", help="load and check a scenario, run nothing")
     val.add_argument("file", metavar="FILE", help="scenario YAML file")
@@ -109,6 +133,31 @@ def _run(args) -> int:
     return EXIT_OK
 
 
+def _compare(args) -> int:
+    from .pipeline import simulate
+    from .report import comparison_table, write_run
+
+    scenario = load_scenario(args.file)
+    if args.seed is not None:
+        scenario = dataclasses.replace(scenario, seed=args.seed)
+    if args.out:
+        _prepare_out(args.out, args.force)
+    runs = []
+    for algorithm in args.algorithms:
+        result = simulate(dataclasses.replace(scenario, algorithm=algorithm))
+        if args.out:
+            write_run(result, args.out / algorithm)
+        runs.append(result.summary)
+    if args.json:
+        print(json.dumps({"scenario": scenario.name, "seed": scenario.seed, "runs": runs},
+                         allow_nan=False))
+    else:
+        print(comparison_table(runs))
+        if args.out:
+            print(f"written to {args.out}")
+    return EXIT_OK
+
+
 def _validate(args) -> int:
     scenario = load_scenario(args.file)
     print(f"{args.file}: ok ({len(scenario.robots)} robots, algorithm {scenario.algorithm}, "
@@ -119,7 +168,7 @@ def _validate(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"run": _run, "validate": _validate}[args.command](args)
+        return {"run": _run, "compare": _compare, "validate": _validate}[args.command](args)
     except ScenarioError as exc:
         for problem in exc.problems:
             print(problem, file=sys.stderr)

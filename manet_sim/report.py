@@ -100,6 +100,34 @@ def _fmt(x, unit: str = "", digits: int = 2) -> str:
     return "—" if x is None else f"{x:.{digits}f}{unit}"
 
 
+COMPARISON_COLUMNS = (
+    # (heading, how to show one summary) — the paper's columns first
+    ("algorithm", lambda s: s["algorithm"]),
+    ("feasible", lambda s: "yes" if s["feasible"] else "no"),
+    ("travel time", lambda s: _fmt(s["travel_time_s"], " s")),
+    ("comm failure", lambda s: _fmt(s["comm_failure_pct"], " %", 1)),
+    ("routing failure", lambda s: _fmt(s["routing_failure_pct"], " %", 1)),
+    ("min distance", lambda s: _fmt(s["min_distance_m"], " m", 3)),
+    ("collisions", lambda s: str(s["collisions"])),
+    ("messages", lambda s: str(s["messages_sent"])),
+    ("median solve", lambda s: _fmt(s["solver"]["median_ms"], " ms")),
+)
+
+
+def comparison_table(summaries: list[dict]) -> str:
+    """The paper's Tables 1–2 for one scenario (feasibility, travel time,
+    communication failure), one row per algorithm, with our own columns."""
+    rows = [[head for head, _ in COMPARISON_COLUMNS]]
+    rows += [[show(s) for _, show in COMPARISON_COLUMNS] for s in summaries]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    title = f"{summaries[0]['scenario']} · seed {summaries[0]['seed']}" if summaries else ""
+    lines = [title] + ["  ".join(c.ljust(w) if i == 0 else c.rjust(w)
+                                 for i, (c, w) in enumerate(zip(r, widths))).rstrip()
+                       for r in rows]
+    lines.insert(2, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
 def human_summary(summary: dict) -> str:
     """A few lines a person reads after a run."""
     s = summary
