@@ -63,6 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write into --out even if it already holds files")
     run.add_argument("--json", action="store_true",
                      help="print the summary object alone, as JSON")
+    run.add_argument("--no-plots", action="store_true",
+                     help="skip the figures (trajectories, layers, distances, connectivity)")
 
     cmp = sub.add_parser("compare", help="run several algorithms on one scenario, side by side")
     cmp.add_argument("file", metavar="FILE", help="scenario YAML file")
@@ -76,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write into --out even if it already holds files")
     cmp.add_argument("--json", action="store_true",
                      help="print {scenario, seed, runs: [summary, ...]} as JSON")
+    cmp.add_argument("--no-plots", action="store_true", help="with --out: skip the figures")
 
     val = sub.add_parser("validate", help="load and check a scenario, run nothing")
     val.add_argument("file", metavar="FILE", help="scenario YAML file")
@@ -106,6 +109,11 @@ def _prepare_out(out: Path, force: bool) -> None:
         raise UsageError(f"{out}: --out: folder is not writable")
 
 
+def _figures(result, out: Path) -> None:
+    from .plots import write_figures
+    write_figures(result.trace, out, f"{result.scenario.name} · {result.scenario.algorithm}")
+
+
 def _run(args) -> int:
     from .pipeline import simulate
     from .report import human_summary, write_run
@@ -125,6 +133,8 @@ def _run(args) -> int:
     except AlgorithmUnavailable as exc:
         raise UsageError(f"{args.file}: algorithm: {exc}; try --algorithm direct") from None
     write_run(result, out)
+    if not args.no_plots:
+        _figures(result, out)
     if args.json:
         print(json.dumps(result.summary, allow_nan=False))
     else:
@@ -147,6 +157,8 @@ def _compare(args) -> int:
         result = simulate(dataclasses.replace(scenario, algorithm=algorithm))
         if args.out:
             write_run(result, args.out / algorithm)
+            if not args.no_plots:
+                _figures(result, args.out / algorithm)
         runs.append(result.summary)
     if args.json:
         print(json.dumps({"scenario": scenario.name, "seed": scenario.seed, "runs": runs},

@@ -16,6 +16,9 @@ OUTPUTS = ("summary.json", "trajectories.csv", "messages.csv")
 
 
 def run(args, capsys):
+    if args[0] == "run" and "--plots" not in args:
+        args = args + ["--no-plots"]
+    args = [a for a in args if a != "--plots"]
     code = main(args)
     out = capsys.readouterr()
     return code, out.out, out.err
@@ -118,3 +121,31 @@ def test_same_seed_same_bytes_other_seed_other_messages(tmp_path, write, capsys)
     assert (dirs["a"] / "messages.csv").read_bytes() != (dirs["c"] / "messages.csv").read_bytes()
     statuses = {row["status"] for row in csv.DictReader((dirs["a"] / "messages.csv").open())}
     assert {"delivered", "lost"} <= statuses
+
+
+def test_run_draws_its_figures(tmp_path, capsys):
+    out = tmp_path / "o"
+    code, _, _ = run(["run", str(PAPER_4), "--algorithm", "collision-only", "--out", str(out),
+                      "--plots"], capsys)
+    assert code == 0
+    for name in ("trajectories.png", "layers.png", "distances.png", "connectivity.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, name
+
+
+def test_compare_prints_one_row_per_algorithm_and_json(tmp_path, capsys):
+    code, stdout, _ = run(["compare", str(PAPER_4), "--algorithms", "direct,collision-only"], capsys)
+    lines = stdout.strip().splitlines()
+    assert code == 0 and lines[1].split()[:3] == ["algorithm", "feasible", "travel"]
+    assert [ln.split()[0] for ln in lines[3:]] == ["direct", "collision-only"]
+    code, stdout, _ = run(["compare", str(PAPER_4), "--algorithms", "direct,adaptive", "--json",
+                           "--out", str(tmp_path / "c"), "--no-plots"], capsys)
+    doc = json.loads(stdout)
+    assert code == 0 and doc["scenario"] == "paper-4-robots" and doc["seed"] == 1
+    assert [r["algorithm"] for r in doc["runs"]] == ["direct", "adaptive"]
+    assert all(SUMMARY_KEYS <= set(r) for r in doc["runs"])
+    assert (tmp_path / "c" / "adaptive" / "rounds.csv").is_file()
+    assert json.loads((tmp_path / "c" / "direct" / "summary.json").read_text()) == doc["runs"][0]
+    with pytest.raises(SystemExit) as info:
+        main(["compare", str(PAPER_4), "--algorithms", "adaptive,warp"])
+    assert info.value.code == 2

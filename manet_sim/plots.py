@@ -1,0 +1,144 @@
+"""Figures of one run, after the paper's Figs. 6–11 (matplotlib, PNG).
+
+Computing lives in ``metrics``; this module only draws. matplotlib is
+imported inside the functions, with the non-interactive Agg backend, so
+that nothing else in the package needs it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .metrics import disconnected
+from .trace import NO_LAYER, Trace
+
+FIGURES = ("trajectories.png", "layers.png", "distances.png", "connectivity.png")
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _colors(n: int):
+    plt = _pyplot()
+    cmap = plt.get_cmap("tab10" if n <= 10 else "tab20")
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+def plot_trajectories(trace: Trace, path: Path, title: str) -> None:
+    """The paths the robots took, starts (circles) to goals (crosses)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for i, (rid, c) in enumerate(zip(trace.ids, _colors(len(trace.ids)))):
+        xy = trace.pos[:, i]
+        ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1.5, label=f"Robot {rid}")
+        ax.plot(*xy[0], "o", color=c, ms=5)
+        ax.plot(*trace.goal[i], "x", color=c, ms=8, mew=2)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{title}: trajectories (o start, x goal)")
+    ax.legend(fontsize=7, loc="best", ncol=2 if len(trace.ids) > 8 else 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_layers(trace: Trace, path: Path, title: str) -> None:
+    """Each robot's routing layer over time; N means outside radio coverage."""
+    plt = _pyplot()
+    n = len(trace.ids)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    if np.all(trace.layer == NO_LAYER):
+        ax.text(0.5, 0.5, "no routing state in this run", ha="center", transform=ax.transAxes)
+    for i, (rid, c) in enumerate(zip(trace.ids, _colors(n))):
+        offset = (i - (n - 1) / 2) * 0.03  # keep equal layers apart
+        ax.step(trace.t, trace.layer[:, i] + offset, where="post", color=c, lw=1.4,
+                label=f"Robot {rid}")
+    ax.axhline(n, color="k", ls="--", lw=1)
+    ax.text(trace.t[0], n + 0.15, "Outside radio coverage", fontsize=8, va="bottom")
+    ax.set_ylim(-0.5, n + 1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("Layer")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{title}: logical layers of the network graph")
+    ax.legend(fontsize=7, loc="center right", ncol=2 if n > 8 else 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_distances(trace: Trace, path: Path, title: str) -> None:
+    """Distances between robots over time with the collision line R_i + R_j
+    (every pair for up to six robots, else each robot's nearest neighbour)."""
+    plt = _pyplot()
+    n = len(trace.ids)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    diff = trace.pos[:, :, None, :] - trace.pos[:, None, :, :]
+    dist = np.linalg.norm(diff, axis=3)  # (K, N, N)
+    if n <= 6:
+        for (i, j), c in zip([(i, j) for i in range(n) for j in range(i + 1, n)],
+                             _colors(n * (n - 1) // 2)):
+            ax.plot(trace.t, dist[:, i, j], color=c, lw=1.2,
+                    label=f"Robots {trace.ids[i]}-{trace.ids[j]}")
+    else:
+        dist[:, np.arange(n), np.arange(n)] = np.inf
+        for i, c in zip(range(n), _colors(n)):
+            ax.plot(trace.t, dist[:, i].min(axis=1), color=c, lw=1, label=f"Robot {trace.ids[i]}")
+    safe = float((trace.radius[:, None] + trace.radius[None, :]).min()) if n > 1 else 0.0
+    ax.axhline(safe, color="k", lw=1.5)
+    ax.text(trace.t[-1], safe, f" {safe:.2f} m", va="center", fontsize=8)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("distance (m)" if n <= 6 else "distance to nearest robot (m)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{title}: distance between robots (black: R_i + R_j)")
+    ax.legend(fontsize=7, loc="best", ncol=2 if n > 8 else 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_connectivity(trace: Trace, path: Path, title: str) -> None:
+    """Per robot: when it had no path to the leader in the true unit-disk
+    graph (red) and when it was down (grey)."""
+    plt = _pyplot()
+    n = len(trace.ids)
+    cut = disconnected(trace)
+    step = float(np.median(np.diff(trace.t))) if len(trace.t) > 1 else 0.05
+    fig, ax = plt.subplots(figsize=(8, 0.45 * n + 1.5))
+    for i in range(n):
+        for mask, color in ((~trace.alive[:, i], "0.6"), (cut[:, i] & trace.alive[:, i], "tab:red")):
+            starts = trace.t[mask]
+            if len(starts):
+                ax.broken_barh([(t, step) for t in starts], (i - 0.35, 0.7), color=color, lw=0)
+    leader_rows = [int(k) for k in np.unique(trace.leader)]
+    ax.set_yticks(range(n))
+    ax.set_yticklabels([f"{rid}{' (leader)' if i in leader_rows else ''}"
+                        for i, rid in enumerate(trace.ids)], fontsize=8)
+    ax.set_xlim(trace.t[0], trace.t[-1] + step)
+    ax.set_ylim(-0.6, n - 0.4)
+    ax.invert_yaxis()
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("robot")
+    ax.grid(axis="x", alpha=0.3)
+    ax.set_title(f"{title}: no path to the leader (red), down (grey)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_figures(trace: Trace, out: Path, title: str) -> list[Path]:
+    """All four figures of a run, into ``out``."""
+    paths = [out / name for name in FIGURES]
+    for draw, path in zip((plot_trajectories, plot_layers, plot_distances, plot_connectivity),
+                          paths):
+        draw(trace, path, title)
+    return paths
