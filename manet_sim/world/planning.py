@@ -18,7 +18,9 @@ At each round k (local time k·Tc) the robot
    as close as it can instead of drifting off. If even that fails, the round
    has failed: the robot keeps its current trajectory (the tail of the
    previous plan, then braking at a_max) and broadcasts that as its
-   prediction.
+   prediction, unless that tail now violates the constraints more than the
+   least-violating plan just found, which it then follows (a *fallback*
+   round).
 
 Handover (`adaptive` only). With hard constraints and first-arrival routing
 a robot tied to its access robot can never leave that robot's range, so the
@@ -47,7 +49,7 @@ import simpy
 from ..core.messages import Plan
 from ..core.motion import braking_trajectory
 from ..core.ordering import Rank, collision_conflicts, communication_conflicts
-from ..core.planner import Problem, solve
+from ..core.planner import Problem, check, solve
 from ..core.trajectory import Trajectory, resting, then
 from ..trace import RoundLog
 
@@ -204,7 +206,15 @@ class RoundPlanner:
                 sol, status = relaxed, "relaxed"
         sol = dataclasses.replace(sol, seconds=sum(s.seconds for s in found),
                                   iterations=sum(s.iterations for s in found))
-        if sol.ok:
+        if status == "failed":
+            # Keep the tail of the previous plan, unless it has become worse
+            # than the least-violating plan just found (neighbours moved).
+            kept = check(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
+                                 self.cfg.knots, params.max_speed, params.max_accel,
+                                 avoid=tuple(avoid), stay_near=near_options[0]), current)
+            if sol.violation < kept:
+                status = "fallback"
+        if sol.ok or status == "fallback":
             self.own = sol.trajectory
             end_p, end_v, _ = sol.trajectory.end_state_moving()
             agent.kinematics.follow(me, then(sol.trajectory, braking_trajectory(
