@@ -40,3 +40,4 @@ class Plan:
     robot: RobotId
     round: int
     trajectory: object  # core.trajectory.Trajectory
+    distress: bool = False  # no feasible plan this round: robots ranked before it keep clear

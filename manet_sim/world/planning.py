@@ -35,7 +35,10 @@ and Access changes accordingly (Algorithm 2, unchanged).
 
 Sensed robots that have not beaconed for two beacon periods (a crashed
 robot, say) are avoided as obstacles where the sensors see them, and never
-waited for. Every installed plan ends with a braking segment, so a robot
+waited for. So is, with its latest prediction, a sensed robot ranked after
+this one whose last PLAN (from the last two rounds) says it found no
+feasible plan: Algorithm 3 alone lets a higher-priority robot drive into a
+lower-priority one that is squeezed and cannot get away in time. Every installed plan ends with a braking segment, so a robot
 whose plans stop coming stops safely.
 """
 
@@ -130,6 +133,10 @@ class RoundPlanner:
             return resting(plan.trajectory.end_state()[0], now)
         return None
 
+    def _in_distress(self, j: int, k: int) -> bool:
+        plan = self.plans.get(j)
+        return plan is not None and plan.distress and plan.round >= k - 2
+
     # --- the rounds -------------------------------------------------------------
 
     def start_round(self, k: int) -> None:
@@ -153,6 +160,9 @@ class RoundPlanner:
                 obstacles.append(j)
         me_rank = Rank.of(agent.id, *agent.announced)
         col = collision_conflicts(me_rank, ranks)
+        # robots ranked after this one that found no feasible plan lately:
+        # kept clear of too (their latest prediction), never waited for
+        distressed = [j for j in ranks if j not in col and self._in_distress(j, k)]
         com = communication_conflicts(self._access())
         pending = {j for j in set(col) | set(com)
                    if self.plans.get(j) is None or self.plans[j].round != k}
@@ -166,7 +176,7 @@ class RoundPlanner:
         if not agent.alive:
             return
         avoid = []
-        for j in col + obstacles:
+        for j in col + obstacles + distressed:
             q = self._prediction(j, positions[j])
             if q is not None:
                 avoid.append((q, params.radius + self.team[j].spec.params.radius))
@@ -220,6 +230,6 @@ class RoundPlanner:
             agent.kinematics.follow(me, then(sol.trajectory, braking_trajectory(
                 end_p, end_v, params.max_accel, sol.trajectory.t_end)))
         prediction = self.own if self.own is not None and self.own.t_end > t_ready else current
-        agent.send(Plan(agent.id, k, prediction))
+        agent.send(Plan(agent.id, k, prediction, distress=status in ("fallback", "failed")))
         self.log.record(me, k, t_start, t_ready, status, waited, missing, sol.seconds,
                         sol.iterations, sol.violation, len(avoid), len(near_options[0]))
