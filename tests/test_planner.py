@@ -196,3 +196,20 @@ def test_fixed_topology_cannot_reach_the_goals(paper_runs):
     assert not s["feasible"] and s["travel_time_s"] is None
     stuck = {r["id"] for r in s["robots"] if r["arrival_s"] is None}
     assert stuck == {3, 4}  # held by their first access robots, as in the paper
+
+
+def test_a_robot_with_no_way_out_is_avoided_by_the_robot_ranked_before_it(monkeypatch):
+    # Robot 2 crawls (5 cm/s) and sits on the leader's path. Algorithm 3 alone
+    # lets the leader ignore it; its distress flag makes the leader swerve.
+    doc = {"name": "squeeze", "leader": 1, "algorithm": "collision-only", "time": {"t_max": 14.0},
+           "robot_defaults": {"sensor_range": 2.9},
+           "robots": [{"id": 1, "start": [0.0, 0.0], "goal": [7.0, 0.0]},
+                      {"id": 2, "start": [3.5, 0.05], "goal": [3.5, 0.05], "max_speed": 0.05,
+                       "max_accel": 0.05}]}
+    scenario = manet_sim.load_scenario(doc)
+    helped = manet_sim.simulate(scenario).summary
+    assert helped["collisions"] == 0 and helped["min_distance_m"] >= 0.3
+    assert helped["robots"][0]["arrival_s"] is not None
+    import manet_sim.world.planning as planning
+    monkeypatch.setattr(planning.RoundPlanner, "_in_distress", lambda self, j, k: False)
+    assert manet_sim.simulate(scenario).summary["collisions"] == 1

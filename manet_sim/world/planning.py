@@ -36,8 +36,8 @@ and Access changes accordingly (Algorithm 2, unchanged).
 Sensed robots that have not beaconed for two beacon periods (a crashed
 robot, say) are avoided as obstacles where the sensors see them, and never
 waited for. So is, with its latest prediction, a sensed robot ranked after
-this one whose last PLAN (from the last two rounds) says it found no
-feasible plan: Algorithm 3 alone lets a higher-priority robot drive into a
+this one that reported finding no feasible plan within the last Tp / Tc
+rounds: Algorithm 3 alone lets a higher-priority robot drive into a
 lower-priority one that is squeezed and cannot get away in time. Every installed plan ends with a braking segment, so a robot
 whose plans stop coming stops safely.
 """
@@ -68,6 +68,7 @@ class RoundPlanner:
         self._sensed = sensed     # index -> indices its sensors detect now
         self.log = log
         self.plans: dict[int, Plan] = {}  # latest PLAN heard from each robot
+        self._distress: dict[int, int] = {}  # robot -> last round it reported distress
         self.own: Trajectory | None = None  # own latest prediction
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
@@ -110,6 +111,8 @@ class RoundPlanner:
         old = self.plans.get(j)
         if old is None or msg.round >= old.round:
             self.plans[j] = msg
+        if msg.distress:
+            self._distress[j] = max(msg.round, self._distress.get(j, msg.round))
         if self._waiting is not None:
             k, pending, event = self._waiting
             if msg.round == k and j in pending:
@@ -134,8 +137,10 @@ class RoundPlanner:
         return None
 
     def _in_distress(self, j: int, k: int) -> bool:
-        plan = self.plans.get(j)
-        return plan is not None and plan.distress and plan.round >= k - 2
+        """Robot j reported no feasible plan within the last horizon's worth
+        of rounds (Tp / Tc)."""
+        last = self._distress.get(j)
+        return last is not None and k - last <= self.time.Tp / self.time.Tc
 
     # --- the rounds -------------------------------------------------------------
 
