@@ -65,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="print the summary object alone, as JSON")
     run.add_argument("--no-plots", action="store_true",
                      help="skip the figures (trajectories, layers, distances, connectivity)")
+    run.add_argument("--animate", action="store_true",
+                     help="also write mission.gif: robots, safety discs, links, access tree")
 
     cmp = sub.add_parser("compare", help="run several algorithms on one scenario, side by side")
     cmp.add_argument("file", metavar="FILE", help="scenario YAML file")
@@ -135,6 +137,10 @@ def _run(args) -> int:
     write_run(result, out)
     if not args.no_plots:
         _figures(result, out)
+    if args.animate:
+        from .plots import animate
+        animate(result.trace, out / "mission.gif",
+                f"{result.scenario.name} · {result.scenario.algorithm}")
     if args.json:
         print(json.dumps(result.summary, allow_nan=False))
     else:

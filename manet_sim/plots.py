@@ -142,3 +142,62 @@ def write_figures(trace: Trace, out: Path, title: str) -> list[Path]:
                           paths):
         draw(trace, path, title)
     return paths
+
+
+def animate(trace: Trace, path: Path, title: str, frames: int = 120, fps: int = 12) -> Path:
+    """An animated GIF of the mission: robots with their safety discs, radio
+    links in range (grey), the access tree (blue, robot to access robot),
+    goals (crosses). Pillow writes it; no ffmpeg needed."""
+    plt = _pyplot()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    n = len(trace.ids)
+    picks = np.unique(np.linspace(0, len(trace.t) - 1, min(frames, len(trace.t))).astype(int))
+    pts = trace.pos.reshape(-1, 2)
+    lo = np.minimum(pts.min(axis=0), trace.goal.min(axis=0)) - 1.0
+    hi = np.maximum(pts.max(axis=0), trace.goal.max(axis=0)) + 1.0
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    colors = _colors(n)
+    for i in range(n):
+        ax.plot(*trace.goal[i], "x", color=colors[i], ms=7, mew=2)
+    discs = [ax.add_patch(Circle((0, 0), trace.radius[i], color=colors[i], alpha=0.6))
+             for i in range(n)]
+    labels = [ax.text(0, 0, str(rid), fontsize=7, ha="center", va="center") for rid in trace.ids]
+    links = ax.plot([], [], color="0.75", lw=0.7, zorder=0)[0]
+    tree = ax.plot([], [], color="tab:blue", lw=1.8, zorder=1)[0]
+    clock = ax.set_title(title)
+    ax.text(0.01, 0.01, "grey: radio links in range   blue: access robot   x: goal",
+            transform=ax.transAxes, fontsize=7, va="bottom")
+
+    def segments(pairs, p):
+        xs, ys = [], []
+        for i, j in pairs:
+            xs += [p[i, 0], p[j, 0], np.nan]
+            ys += [p[i, 1], p[j, 1], np.nan]
+        return xs, ys
+
+    def draw(frame):
+        k = picks[frame]
+        p = trace.pos[k]
+        for i in range(n):
+            discs[i].center = p[i]
+            discs[i].set_alpha(0.6 if trace.alive[k, i] else 0.15)
+            labels[i].set_position(p[i])
+        d = np.linalg.norm(p[:, None] - p[None], axis=2)
+        lim = np.minimum(trace.comm_range[:, None], trace.comm_range[None, :])
+        ok = (d <= lim) & trace.alive[k][:, None] & trace.alive[k][None, :]
+        links.set_data(*segments([(i, j) for i in range(n) for j in range(i + 1, n) if ok[i, j]], p))
+        tree.set_data(*segments([(i, int(a)) for i, a in enumerate(trace.access[k]) if a >= 0], p))
+        clock.set_text(f"{title}   t = {trace.t[k]:5.2f} s")
+        return [*discs, *labels, links, tree, clock]
+
+    anim = FuncAnimation(fig, draw, frames=len(picks), blit=False)
+    anim.save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return path

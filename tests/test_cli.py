@@ -149,3 +149,18 @@ def test_compare_prints_one_row_per_algorithm_and_json(tmp_path, capsys):
     with pytest.raises(SystemExit) as info:
         main(["compare", str(PAPER_4), "--algorithms", "adaptive,warp"])
     assert info.value.code == 2
+
+
+def test_the_mission_animation_is_a_gif_with_frames(tmp_path):
+    from PIL import Image
+
+    import manet_sim
+    from manet_sim.plots import animate
+
+    result = manet_sim.simulate(manet_sim.load_scenario(PAPER_4))
+    path = animate(result.trace, tmp_path / "mission.gif", "t", frames=8)
+    with Image.open(path) as im:
+        assert im.format == "GIF" and im.n_frames == 8
+        first = im.convert("RGB").tobytes()
+        im.seek(7)
+        assert im.convert("RGB").tobytes() != first  # the robots moved
