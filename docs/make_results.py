@@ -1,0 +1,137 @@
+"""Write docs/results.md from fresh runs: our Tables 1–2 next to the paper's.
+
+    python docs/make_results.py                 # every paper scenario shipped
+    python docs/make_results.py --out /tmp/r --scenarios paper-4-robots --algorithms direct,adaptive
+
+Each scenario runs under each algorithm; the page gets one table per
+scenario (feasibility, travel time, communication failure as in the paper,
+then our own columns), the paper's figures for that row, and a sentence for
+every difference from the paper. Figures go to OUT/figures/SCENARIO/ALGORITHM/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import manet_sim
+from manet_sim.plots import plot_layers, plot_trajectories
+
+ROOT = Path(__file__).resolve().parents[1]
+ALGORITHMS = ("direct", "collision-only", "fixed-topology", "adaptive")
+PAPER_NAME = {"collision-only": "A1", "fixed-topology": "A2", "adaptive": "A3"}
+
+# The paper's Tables 1-2: feasible, travel time (s), communication failure (%)
+PAPER = {
+    "paper-4-robots": {"collision-only": (True, 9.13, 49.0), "fixed-topology": (False, None, None),
+                       "adaptive": (True, 9.54, 0.0)},
+    "paper-16-robots": {"collision-only": (True, 11.5, 61.0), "fixed-topology": (False, None, None),
+                        "adaptive": (True, 12.43, 0.0)},
+}
+
+
+def _num(x, unit="", digits=2) -> str:
+    return "—" if x is None else f"{x:.{digits}f}{unit}"
+
+
+def differences(name: str, s: dict) -> list[str]:
+    """One sentence per way a run differs from the paper's row."""
+    paper = PAPER.get(name, {}).get(s["algorithm"])
+    if paper is None:
+        return []
+    feasible, travel, comm = paper
+    out = []
+    if s["feasible"] != feasible:
+        out.append(f"{s['algorithm']}: the paper finds it {'feasible' if feasible else 'infeasible'},"
+                   f" we do not ({s['collisions']} collisions, "
+                   f"{sum(r['arrival_s'] is None for r in s['robots'])} robots not arrived).")
+    if travel is not None and s["travel_time_s"] is not None:
+        gap = s["travel_time_s"] - travel
+        if abs(gap) > 0.05:
+            out.append(f"{s['algorithm']}: travel time {gap:+.2f} s against the paper; ours counts a "
+                       f"robot as arrived within {manet_sim.load_scenario(_path(name)).goal_tolerance} m"
+                       f" of its goal, and the paper does not say how it measured.")
+    if comm is not None and s["comm_failure_pct"] is not None and abs(s["comm_failure_pct"] - comm) > 1:
+        out.append(f"{s['algorithm']}: communication failure {s['comm_failure_pct']:.1f} % against "
+                   f"the paper's {comm:.0f} %, measured on our sample grid of "
+                   f"{manet_sim.load_scenario(_path(name)).time.sample_step} s.")
+    return out
+
+
+def _path(name: str) -> Path:
+    return ROOT / "scenarios" / f"{name}.yaml"
+
+
+def run_scenario(name: str, algorithms, out: Path) -> tuple[list[dict], list[str]]:
+    base = manet_sim.load_scenario(_path(name))
+    summaries, figures = [], []
+    for algorithm in algorithms:
+        result = manet_sim.simulate(dataclasses.replace(base, algorithm=algorithm))
+        summaries.append(result.summary)
+        folder = out / "figures" / name / algorithm
+        folder.mkdir(parents=True, exist_ok=True)
+        title = f"{name} · {algorithm}"
+        for draw, file in ((plot_trajectories, "trajectories.png"), (plot_layers, "layers.png")):
+            draw(result.trace, folder / file, title)
+            figures.append((algorithm, (folder / file).relative_to(out).as_posix()))
+    return summaries, figures
+
+
+def page(results: dict) -> str:
+    lines = [
+        "# Results: the paper's comparison, rerun",
+        "",
+        "Written by `python docs/make_results.py` from fresh runs; do not edit by hand.",
+        "Travel time counts a robot as arrived within `goal_tolerance` of its goal;",
+        "communication failure is the share of the mission a non-leader robot had no",
+        "path to the leader in the true unit-disk graph (README, Outputs and metrics).",
+        "",
+    ]
+    for name, (summaries, figures) in results.items():
+        lines += [f"## {name}", "",
+                  "| algorithm | feasible | travel time | comm failure | paper (feasible, travel, comm) "
+                  "| routing failure | min distance | messages | median solve |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        notes = []
+        for s in summaries:
+            paper = PAPER.get(name, {}).get(s["algorithm"])
+            paper_cell = "—" if paper is None else (
+                f"{PAPER_NAME[s['algorithm']]}: {'yes' if paper[0] else 'no'}, "
+                f"{_num(paper[1], ' s')}, {_num(paper[2], ' %', 0)}")
+            lines.append(
+                f"| {s['algorithm']} | {'yes' if s['feasible'] else 'no'} | "
+                f"{_num(s['travel_time_s'], ' s')} | {_num(s['comm_failure_pct'], ' %', 1)} | "
+                f"{paper_cell} | {_num(s['routing_failure_pct'], ' %', 1)} | "
+                f"{_num(s['min_distance_m'], ' m', 3)} | {s['messages_sent']} | "
+                f"{_num(s['solver']['median_ms'], ' ms')} |")
+            notes += differences(name, s)
+        lines.append("")
+        if notes:
+            lines += ["Differences from the paper:", ""] + [f"- {n}" for n in notes] + [""]
+        for algorithm, fig in figures:
+            lines.append(f"![{name} {algorithm}]({fig})")
+        lines.append("")
+    missing = [name for name in PAPER if name not in results]
+    if missing:
+        lines += ["## Not run", ""] + [f"- {name}: {'no scenario file yet' if not _path(name).exists() else 'not asked for'}"
+                                      for name in missing] + [""]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "docs")
+    parser.add_argument("--scenarios", default=",".join(n for n in PAPER if _path(n).exists()))
+    parser.add_argument("--algorithms", default=",".join(ALGORITHMS))
+    args = parser.parse_args(argv)
+    algorithms = [a for a in args.algorithms.split(",") if a]
+    results = {name: run_scenario(name, algorithms, args.out)
+               for name in args.scenarios.split(",") if name}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.md").write_text(page(results), encoding="utf-8")
+    print(f"wrote {args.out / 'results.md'}")
+
+
+if __name__ == "__main__":
+    main()
