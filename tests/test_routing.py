@@ -270,3 +270,20 @@ def test_failed_robot_neither_sends_nor_receives():
             pytest.fail("a failed robot was handed a message")  # pragma: no cover
     # d is cut off behind the dead relay: disconnected (layer N) from 1.0 + timeout
     assert layers_at(trace, 3.0)[0] == [0, 1, 4, 4]
+
+
+def test_each_robot_ticks_on_its_own_clock():
+    # The leader's clock runs 0.1 s ahead and 0.1 % fast: its k-th routing
+    # tick falls at sim time (k * Ts - 0.1) / 1.001. Robot b's beacons come
+    # half a beacon period after its own (unskewed) ticks.
+    doc = {"name": "clocks", "leader": "a", "algorithm": "direct",
+           "time": {"t_max": 3.0, "Ts": 0.5, "Tc": 0.5, "Tp": 2.0, "linger": 60.0},
+           "robots": [{"id": "a", "start": [0.0, 0.0], "goal": [0.0, 0.0],
+                       "clock_offset": 0.1, "clock_drift": 1e-3},
+                      {"id": "b", "start": [2.0, 0.0], "goal": [2.0, 0.0]}]}
+    trace = run_world(load_scenario(doc))
+    ticks = [t for _, t, src, m in trace.messages.broadcasts() if m.KIND == "SYNC" and src == 0]
+    expected = [(k * 0.5 - 0.1) / 1.001 for k in range(0, 7)]
+    assert np.allclose(ticks, expected, atol=1e-12)
+    beacons = [t for _, t, src, m in trace.messages.broadcasts() if m.KIND == "BEACON" and src == 1]
+    assert np.allclose(beacons, [(k + 0.5) * 0.5 for k in range(-1, 6)], atol=1e-12)
