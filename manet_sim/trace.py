@@ -80,14 +80,15 @@ class RoundLog:
                waited: int, missing: int, seconds: float, iterations: int, violation: float,
                avoid: int, near: int) -> None:
         """``status``: ok, relaxed (staying in range was impossible), fallback
-        (nothing feasible; a plan better than the old tail was followed) or
-        failed (the old tail was kept)."""
+        (nothing feasible; a plan better than the old tail was followed),
+        braking (nothing feasible; stopping at once was best) or failed (the
+        old tail was kept)."""
         self.rows.append((robot, round_, t_start, t_ready, status, waited,
                           missing, 1000.0 * seconds, iterations, violation, avoid, near))
 
     def solver_stats(self) -> dict:
         """solves, median and p90 solve time (ms, wall clock), failures (no
-        plan met every constraint: relaxed, fallback or failed), relaxed rounds,
+        plan met every constraint: relaxed, fallback, braking or failed), relaxed rounds,
         and stale rounds (a predecessor's plan for the round never came)."""
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,

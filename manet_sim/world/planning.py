@@ -19,7 +19,8 @@ At each round k (local time k·Tc) the robot
    has failed: the robot keeps its current trajectory (the tail of the
    previous plan, then braking at a_max) and broadcasts that as its
    prediction, unless that tail now violates the constraints more than the
-   least-violating plan just found, which it then follows (a *fallback*
+   least-violating plan just found or than braking to a halt at once: it
+   then follows the better of those two (a *fallback* or a *braking*
    round).
 
 Handover (`adaptive` only). With hard constraints and first-arrival routing
@@ -224,11 +225,17 @@ class RoundPlanner:
         if status == "failed":
             # Keep the tail of the previous plan, unless it has become worse
             # than the least-violating plan just found (neighbours moved).
-            kept = check(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
-                                 self.cfg.knots, params.max_speed, params.max_accel,
-                                 avoid=tuple(avoid), stay_near=near_options[0]), current)
-            if sol.violation < kept:
-                status = "fallback"
+            judge = Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
+                            self.cfg.knots, params.max_speed, params.max_accel,
+                            avoid=tuple(avoid), stay_near=near_options[0])
+            kept = check(judge, current)
+            stop = braking_trajectory(p, v, params.max_accel, t_ready)
+            stopped = check(judge, stop)
+            if min(sol.violation, stopped) < kept:
+                status = "fallback" if sol.violation <= stopped else "braking"
+        if status == "braking":
+            agent.kinematics.follow(me, stop)
+            self.own = stop
         if sol.ok or status == "fallback":
             self.own = sol.trajectory
             end_p, end_v, _ = sol.trajectory.end_state_moving()
