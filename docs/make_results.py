@@ -31,6 +31,15 @@ PAPER = {
 }
 
 
+# Why a scenario's numbers can differ from the paper's before any modelling
+# choice comes in.
+CAVEATS = {
+    "paper-16-robots": "The paper only draws this layout (Fig. 12); ours is designed in its "
+                       "spirit (see the scenario file), so travel times and failure shares "
+                       "compare in kind, not in value.",
+}
+
+
 def _num(x, unit="", digits=2) -> str:
     return "—" if x is None else f"{x:.{digits}f}{unit}"
 
@@ -46,16 +55,19 @@ def differences(name: str, s: dict) -> list[str]:
         out.append(f"{s['algorithm']}: the paper finds it {'feasible' if feasible else 'infeasible'},"
                    f" we do not ({s['collisions']} collisions, "
                    f"{sum(r['arrival_s'] is None for r in s['robots'])} robots not arrived).")
+    why = CAVEATS.get(name)
     if travel is not None and s["travel_time_s"] is not None:
         gap = s["travel_time_s"] - travel
         if abs(gap) > 0.05:
-            out.append(f"{s['algorithm']}: travel time {gap:+.2f} s against the paper; ours counts a "
-                       f"robot as arrived within {manet_sim.load_scenario(_path(name)).goal_tolerance} m"
-                       f" of its goal, and the paper does not say how it measured.")
+            out.append(f"{s['algorithm']}: travel time {gap:+.2f} s against the paper. " + (
+                why or f"Ours counts a robot as arrived within "
+                       f"{manet_sim.load_scenario(_path(name)).goal_tolerance} m of its goal; the "
+                       f"paper does not say how it measured."))
     if comm is not None and s["comm_failure_pct"] is not None and abs(s["comm_failure_pct"] - comm) > 1:
         out.append(f"{s['algorithm']}: communication failure {s['comm_failure_pct']:.1f} % against "
-                   f"the paper's {comm:.0f} %, measured on our sample grid of "
-                   f"{manet_sim.load_scenario(_path(name)).time.sample_step} s.")
+                   f"the paper's {comm:.0f} %. " + (
+                       why or f"Measured on our sample grid of "
+                              f"{manet_sim.load_scenario(_path(name)).time.sample_step} s."))
     return out
 
 
@@ -89,7 +101,10 @@ def page(results: dict) -> str:
         "",
     ]
     for name, (summaries, figures) in results.items():
-        lines += [f"## {name}", "",
+        lines += [f"## {name}", ""]
+        if name in CAVEATS:
+            lines += [CAVEATS[name], ""]
+        lines += [
                   "| algorithm | feasible | travel time | comm failure | paper (feasible, travel, comm) "
                   "| routing failure | min distance | messages | median solve |",
                   "|---|---|---|---|---|---|---|---|---|"]

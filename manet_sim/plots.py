@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import disconnected
+from .metrics import broken_chains, disconnected
 from .trace import NO_LAYER, Trace
 
 FIGURES = ("trajectories.png", "layers.png", "distances.png", "connectivity.png")
@@ -52,15 +52,22 @@ def plot_trajectories(trace: Trace, path: Path, title: str) -> None:
 
 
 def plot_layers(trace: Trace, path: Path, title: str) -> None:
-    """Each robot's routing layer over time; N means outside radio coverage."""
+    """Each robot's routing layer over time; N means outside radio coverage:
+    no access chain to the leader (a robot in a part of the team that is cut
+    off and has elected a leader of its own is drawn there too)."""
     plt = _pyplot()
     n = len(trace.ids)
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    if np.all(trace.layer == NO_LAYER):
+    layer = trace.layer.copy()
+    if np.all(layer == NO_LAYER):
         ax.text(0.5, 0.5, "no routing state in this run", ha="center", transform=ax.transAxes)
+    else:
+        cut = broken_chains(trace)
+        cut[np.arange(len(trace.t)), trace.leader] = False
+        layer[cut] = n
     for i, (rid, c) in enumerate(zip(trace.ids, _colors(n))):
         offset = (i - (n - 1) / 2) * 0.03  # keep equal layers apart
-        ax.step(trace.t, trace.layer[:, i] + offset, where="post", color=c, lw=1.4,
+        ax.step(trace.t, layer[:, i] + offset, where="post", color=c, lw=1.4,
                 label=f"Robot {rid}")
     ax.axhline(n, color="k", ls="--", lw=1)
     ax.text(trace.t[0], n + 0.15, "Outside radio coverage", fontsize=8, va="bottom")

@@ -213,3 +213,17 @@ def test_a_robot_with_no_way_out_is_avoided_by_the_robot_ranked_before_it(monkey
     import manet_sim.world.planning as planning
     monkeypatch.setattr(planning.RoundPlanner, "_in_distress", lambda self, j, k: False)
     assert manet_sim.simulate(scenario).summary["collisions"] == 1
+
+
+@pytest.fixture(scope="module")
+def sixteen():
+    base = manet_sim.load_scenario(PAPER_4.parent / "paper-16-robots.yaml")
+    return {a: manet_sim.simulate(dataclasses.replace(base, algorithm=a)).summary
+            for a in ("collision-only", "fixed-topology", "adaptive")}
+
+
+def test_sixteen_robots_adaptive_stays_connected_collision_only_does_not(sixteen):
+    a3, a1, a2 = sixteen["adaptive"], sixteen["collision-only"], sixteen["fixed-topology"]
+    assert a3["feasible"] and a3["comm_failure_pct"] == 0.0 and a3["collisions"] == 0
+    assert a1["comm_failure_pct"] >= 40.0
+    assert not a2["feasible"] and a2["travel_time_s"] is None
