@@ -69,3 +69,14 @@ def test_trajectory_rejects_bad_breaks():
         Trajectory(np.array([0.0, 0.0]), np.zeros((1, 4, 2)))
     with pytest.raises(ValueError, match="shape"):
         Trajectory(np.array([0.0, 1.0]), np.zeros((2, 4, 2)))
+
+
+def test_braking_from_a_crawl_too_slow_to_register_is_a_rest():
+    from manet_sim.core.motion import braking_trajectory
+
+    tr = braking_trajectory((1.0, 2.0), (1e-17, 0.0), 1.0, 1234.5)
+    assert np.array_equal(tr.state(1300.0)[0], [1.0, 2.0])
+    tr = braking_trajectory((0.0, 0.0), (0.6, 0.8), 0.5, 3.0)  # 1 m/s, stops after 2 s
+    p, v, a = tr.state(4.0)
+    assert tr.t_end == pytest.approx(5.0) and np.allclose(v, [0.3, 0.4])
+    assert np.allclose(tr.state(6.0)[0], [0.6, 0.8])  # 1 m along the heading

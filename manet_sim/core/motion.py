@@ -67,10 +67,11 @@ def braking_trajectory(position, velocity, max_accel: float, t0: float) -> Traje
     p = np.asarray(position, dtype=float)
     v = np.asarray(velocity, dtype=float)
     speed = float(np.hypot(*v))
-    if speed == 0.0:
+    stop = t0 + speed / max_accel
+    if not stop > t0:  # at rest, or so slow that the stop is not a moment later
         return resting(p, t0)
     coefs = np.zeros((1, 4, 2))
     coefs[0, 0] = p
     coefs[0, 1] = v
     coefs[0, 2] = -0.5 * max_accel * v / speed
-    return Trajectory(np.array([t0, t0 + speed / max_accel]), coefs)
+    return Trajectory(np.array([t0, stop]), coefs)
