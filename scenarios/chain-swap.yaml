@@ -1,6 +1,10 @@
 # Five robots 2.5 m apart in a line; the two ends must trade places by
 # passing the whole chain. Stresses the routing (the tree re-forms as the
 # ends pass) and collision avoidance in a corridor of robots.
+# Measured (seed 1): direct collides 7 times; collision-only and adaptive do
+# not finish by t_max and each has one collision: robots that have reached
+# their goals sit in the way, and the sequential planners find no way round
+# within the 2 s horizon. A known breakdown, kept as a regression target.
 name: chain-swap
 description: A chain of five robots whose two ends swap places.
 seed: 1

@@ -1,5 +1,8 @@
 # 32 robots in a 4 x 8 block move 10 m to the right while neighbouring
 # rows swap places. Stresses scale: many conflict sets, many messages.
+# Measured (seed 1): collision-only 11.98 s, feasible; adaptive 12.07 s with
+# no communication failure but one collision, and about 95 s of wall time
+# (median solve 23 ms): crowded conflict sets make the planner slow.
 name: team-32
 description: A team of 32 moving 10 m while rows swap in pairs.
 seed: 1

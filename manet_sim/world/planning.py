@@ -58,6 +58,9 @@ from ..core.trajectory import Trajectory, resting, then
 from ..trace import RoundLog
 
 
+MAX_HANDOVERS = 2  # relays besides the access robot a robot plans against each round
+
+
 class RoundPlanner:
     def __init__(self, agent, scenario, sensed, team, log: RoundLog):
         self.agent = agent
@@ -101,11 +104,21 @@ class RoundPlanner:
 
     def _relays(self) -> list[int]:
         """Other robots that relayed the current update from no deeper a layer
-        (handover candidates, `adaptive` only)."""
+        (handover candidates, `adaptive` only): at most MAX_HANDOVERS, those
+        whose last beaconed position is nearest this robot's goal first."""
         r = self.agent.router
         if self.algorithm != "adaptive" or r.access is None or not r.connected:
             return []
-        return sorted(self._index_of[m] for m, layer in r.known_relays().items() if layer <= r.layer)
+        goal = np.asarray(self.agent.spec.goal)
+
+        def distance_to_goal(m):
+            info = self.agent.neighbours.get(m)
+            return np.inf if info is None or info.position is None else float(
+                np.hypot(*(np.asarray(info.position) - goal)))
+
+        found = sorted((distance_to_goal(m), self._index_of[m])
+                       for m, layer in r.known_relays().items() if layer <= r.layer)
+        return sorted(j for _, j in found[:MAX_HANDOVERS])
 
     def on_plan(self, msg: Plan) -> None:
         j = self._index_of[msg.robot]
