@@ -57,7 +57,6 @@ from ..core.planner import Problem, check, solve
 from ..core.trajectory import Trajectory, resting, then
 from ..trace import RoundLog
 
-
 MAX_HANDOVERS = 2  # relays besides the access robot a robot plans against each round
 
 
