@@ -46,6 +46,15 @@ def _algorithms(text: str) -> tuple[str, ...]:
     return names
 
 
+def _common(parser: argparse.ArgumentParser, out: str, json_help: str) -> None:
+    """--seed, --out, --force and --json, shared by run and compare."""
+    parser.add_argument("--seed", type=_seed, help="override the scenario's seed")
+    parser.add_argument("--out", metavar="DIR", type=Path, help=out)
+    parser.add_argument("--force", action="store_true",
+                        help="write into --out even if it already holds files")
+    parser.add_argument("--json", action="store_true", help=json_help)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="manet-sim",
@@ -56,13 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one scenario and write its trace")
     run.add_argument("file", metavar="FILE", help="scenario YAML file")
     run.add_argument("--algorithm", choices=ALGORITHMS, help="override the scenario's algorithm")
-    run.add_argument("--seed", type=_seed, help="override the scenario's seed")
-    run.add_argument("--out", metavar="DIR", type=Path,
-                     help="output folder (default: a new folder under runs/)")
-    run.add_argument("--force", action="store_true",
-                     help="write into --out even if it already holds files")
-    run.add_argument("--json", action="store_true",
-                     help="print the summary object alone, as JSON")
+    _common(run, out="output folder (default: a new folder under runs/)",
+            json_help="print the summary object alone, as JSON")
     run.add_argument("--no-plots", action="store_true",
                      help="skip the figures (trajectories, layers, distances, connectivity)")
     run.add_argument("--animate", action="store_true",
@@ -73,13 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument("--algorithms", type=_algorithms,
                      default=("collision-only", "fixed-topology", "adaptive"),
                      help="comma-separated list (default: collision-only,fixed-topology,adaptive)")
-    cmp.add_argument("--seed", type=_seed, help="override the scenario's seed")
-    cmp.add_argument("--out", metavar="DIR", type=Path,
-                     help="also write each run's files into DIR/ALGORITHM/")
-    cmp.add_argument("--force", action="store_true",
-                     help="write into --out even if it already holds files")
-    cmp.add_argument("--json", action="store_true",
-                     help="print {scenario, seed, runs: [summary, ...]} as JSON")
+    _common(cmp, out="also write each run's files into DIR/ALGORITHM/",
+            json_help="print {scenario, seed, runs: [summary, ...]} as JSON")
     cmp.add_argument("--no-plots", action="store_true", help="with --out: skip the figures")
 
     val = sub.add_parser("validate", help="load and check a scenario, run nothing")

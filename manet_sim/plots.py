@@ -31,6 +31,18 @@ def _colors(n: int):
     return [cmap(i % cmap.N) for i in range(n)]
 
 
+def _finish(fig, ax, path: Path, title: str, n: int, legend: str | None = "best") -> None:
+    """What every figure ends with: grid, title, legend, file."""
+    plt = _pyplot()
+    ax.grid(alpha=0.3)
+    ax.set_title(title)
+    if legend:
+        ax.legend(fontsize=7, loc=legend, ncol=2 if n > 8 else 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_trajectories(trace: Trace, path: Path, title: str) -> None:
     """The paths the robots took, starts (circles) to goals (crosses)."""
     plt = _pyplot()
@@ -43,12 +55,7 @@ def plot_trajectories(trace: Trace, path: Path, title: str) -> None:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.set_title(f"{title}: trajectories (o start, x goal)")
-    ax.legend(fontsize=7, loc="best", ncol=2 if len(trace.ids) > 8 else 1)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, f"{title}: trajectories (o start, x goal)", len(trace.ids))
 
 
 def plot_layers(trace: Trace, path: Path, title: str) -> None:
@@ -74,12 +81,7 @@ def plot_layers(trace: Trace, path: Path, title: str) -> None:
     ax.set_ylim(-0.5, n + 1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("Layer")
-    ax.grid(alpha=0.3)
-    ax.set_title(f"{title}: logical layers of the network graph")
-    ax.legend(fontsize=7, loc="center right", ncol=2 if n > 8 else 1)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, f"{title}: logical layers of the network graph", n, "center right")
 
 
 def plot_distances(trace: Trace, path: Path, title: str) -> None:
@@ -105,12 +107,7 @@ def plot_distances(trace: Trace, path: Path, title: str) -> None:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("distance (m)" if n <= 6 else "distance to nearest robot (m)")
     ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.set_title(f"{title}: distance between robots (black: R_i + R_j)")
-    ax.legend(fontsize=7, loc="best", ncol=2 if n > 8 else 1)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, f"{title}: distance between robots (black: R_i + R_j)", n)
 
 
 def plot_connectivity(trace: Trace, path: Path, title: str) -> None:
@@ -126,6 +123,9 @@ def plot_connectivity(trace: Trace, path: Path, title: str) -> None:
             starts = trace.t[mask]
             if len(starts):
                 ax.broken_barh([(t, step) for t in starts], (i - 0.35, 0.7), color=color, lw=0)
+    if not (cut & trace.alive).any() and trace.alive.all():
+        ax.text(0.5, 0.5, "every robot had a path to the leader throughout", ha="center",
+                va="center", transform=ax.transAxes, fontsize=9, color="0.4")
     leader_rows = [int(k) for k in np.unique(trace.leader)]
     ax.set_yticks(range(n))
     ax.set_yticklabels([f"{rid}{' (leader)' if i in leader_rows else ''}"
@@ -135,11 +135,7 @@ def plot_connectivity(trace: Trace, path: Path, title: str) -> None:
     ax.invert_yaxis()
     ax.set_xlabel("time (s)")
     ax.set_ylabel("robot")
-    ax.grid(axis="x", alpha=0.3)
-    ax.set_title(f"{title}: no path to the leader (red), down (grey)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, f"{title}: no path to the leader (red), down (grey)", n, legend=None)
 
 
 def write_figures(trace: Trace, out: Path, title: str) -> list[Path]:
