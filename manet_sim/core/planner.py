@@ -174,7 +174,6 @@ class _Compiled:
         return self._states
 
 
-MULTISTART = True
 RELAXED_WEIGHT = 1000.0  # on the mean squared excess over the range, in the relaxed form
 
 
@@ -287,7 +286,7 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
         return np.vstack(parts)
 
     starts = [_initial_guess(pb, c, warm)]
-    second = MULTISTART and bool(pb.avoid) and warm is not None
+    second = bool(pb.avoid) and warm is not None
     fallbacks = [lambda: _initial_guess(pb, c, None),
                  lambda: _initial_guess(pb, c, None, toward_goal=True)]
     best = None

@@ -70,19 +70,6 @@ class Sync:
 NOTHING: tuple = ()  # what an event that sends nothing returns
 
 
-@dataclass(frozen=True, slots=True)
-class RoutingState:
-    """A robot's routing database at one instant."""
-
-    term: int | None
-    update: int | None
-    precedence: int
-    leader: RobotId
-    layer: int          # N when disconnected
-    access: RobotId | None
-    is_leader: bool
-
-
 class Router:
     """One robot's routing database and the rules that change it."""
 
@@ -131,10 +118,6 @@ class Router:
         if self.term is None:
             return None
         return (self.term, self.update, -self.precedence)
-
-    def state(self) -> RoutingState:
-        return RoutingState(self.term, self.update, self.precedence, self.leader, self.layer,
-                            self.access, self.is_leader)
 
     # --- events -------------------------------------------------------------
 

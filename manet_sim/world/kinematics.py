@@ -56,6 +56,14 @@ class Kinematics:
         version and the time while anyone moves."""
         return self._version if self._n_moving == 0 else (self._version, self.env.now)
 
+    def _tau(self) -> np.ndarray:
+        return (self.env.now - self.t0)[:, None]
+
+    def _position(self, tau: np.ndarray) -> np.ndarray:
+        """The one position formula: ``state`` and ``xy`` must agree bit for bit."""
+        c = self.coefs
+        return c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
+
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities, accelerations of all robots now: (N, 2) each.
 
@@ -64,9 +72,8 @@ class Kinematics:
         """
         key = (self.env.now, self._version)
         if key != self._cached_at:
-            tau = (self.env.now - self.t0)[:, None]
-            c = self.coefs
-            p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
+            tau, c = self._tau(), self.coefs
+            p = self._position(tau)
             v = c[:, 1] + tau * (2 * c[:, 2] + 3 * tau * c[:, 3])
             a = 2 * c[:, 2] + 6 * tau * c[:, 3]
             self._cached_at, self._cached = key, (p, v, a)
@@ -80,11 +87,6 @@ class Kinematics:
         per-message range checks); cached like ``state``."""
         key = (self.env.now, self._version)
         if key != self._xy_at:
-            if key == self._cached_at:
-                p = self._cached[0]
-            else:
-                tau = (self.env.now - self.t0)[:, None]
-                c = self.coefs
-                p = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))
+            p = self._cached[0] if key == self._cached_at else self._position(self._tau())
             self._xy_at, self._xy = key, (np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]))
         return self._xy
