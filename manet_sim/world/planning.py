@@ -235,16 +235,23 @@ class RoundPlanner:
         sol = dataclasses.replace(sol, seconds=sum(s.seconds for s in found),
                                   iterations=sum(s.iterations for s in found))
         if status == "failed":
-            # Keep the tail of the previous plan, unless it has become worse
-            # than the least-violating plan just found (neighbours moved).
+            # Keep the tail of the previous plan (robots ranked before this
+            # one planned around it), unless it has become worse than the
+            # least-violating plan just found or than braking at once.
+            # Collisions weigh before range and limits: a plan that runs
+            # into a neighbour is never preferred to one that loses range.
             judge = Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
                             self.cfg.knots, params.max_speed, params.max_accel,
                             avoid=tuple(avoid), stay_near=near_options[0])
-            kept = check(judge, current)
+            safety = dataclasses.replace(judge, stay_near=())
+
+            def badness(traj):
+                return (max(0.0, check(safety, traj) - judge.tolerance), check(judge, traj))
+
             stop = braking_trajectory(p, v, params.max_accel, t_ready)
-            stopped = check(judge, stop)
-            if min(sol.violation, stopped) < kept:
-                status = "fallback" if sol.violation <= stopped else "braking"
+            kept, found_best, stopped = badness(current), badness(sol.trajectory), badness(stop)
+            if min(found_best, stopped) < kept:
+                status = "fallback" if found_best <= stopped else "braking"
         if status == "braking":
             agent.kinematics.follow(me, stop)
             self.own = stop
@@ -253,7 +260,9 @@ class RoundPlanner:
             end_p, end_v, _ = sol.trajectory.end_state_moving()
             agent.kinematics.follow(me, then(sol.trajectory, braking_trajectory(
                 end_p, end_v, params.max_accel, sol.trajectory.t_end)))
-        prediction = self.own if self.own is not None and self.own.t_end > t_ready else current
-        agent.send(Plan(agent.id, k, prediction, distress=status in ("fallback", "failed")))
+        # what this robot will do if it plans no more: the plan and its
+        # braking tail, so that others plan around the tail too
+        prediction = agent.kinematics.trajectory[me]
+        agent.send(Plan(agent.id, k, prediction, distress=status in ("fallback", "braking", "failed")))
         self.log.record(me, k, t_start, t_ready, status, waited, missing, sol.seconds,
                         sol.iterations, sol.violation, len(avoid), len(near_options[0]))
