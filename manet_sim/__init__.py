@@ -10,6 +10,16 @@ The public names are imported on first use, so that importing the pure core
 (``manet_sim.core``) pulls in neither simpy nor yaml.
 """
 
+import os as _os
+
+# Linear algebra on one thread: OpenBLAS gives last-digit differences between
+# thread counts, and a result must not depend on the machine (or on a Dask
+# worker's settings). The planner's problems are far too small to gain from
+# threads. This only takes effect when manet_sim is imported before numpy;
+# the command line and sweep workers always do that.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
+
 __version__ = "0.1.0"
 __all__ = ["Result", "Scenario", "ScenarioError", "load_scenario", "simulate", "__version__"]
 

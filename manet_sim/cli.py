@@ -83,7 +83,35 @@ def build_parser() -> argparse.ArgumentParser:
 
     val = sub.add_parser("validate", help="load and check a scenario, run nothing")
     val.add_argument("file", metavar="FILE", help="scenario YAML file")
+
+    swp = sub.add_parser("sweep", help="run a parameter sweep (SPEC §7); a rerun resumes it")
+    swp.add_argument("file", metavar="FILE", help="sweep YAML file")
+    swp.add_argument("--out", metavar="DIR", type=Path,
+                     help="results folder (default: runs/sweep-NAME); an existing one is resumed")
+    swp.add_argument("--workers", type=_workers, default=os.cpu_count() or 1,
+                     help="processes (or LocalCluster workers) to run on "
+                          f"(default: the number of cores, {os.cpu_count() or 1})")
+    swp.add_argument("--scheduler", metavar="ADDRESS",
+                     help="run on the Dask cluster at tcp://HOST:PORT, or 'local' to start a "
+                          "Dask LocalCluster (needs the dask extra)")
+    swp.add_argument("--plot", action="store_true",
+                     help="also draw each metric against each swept parameter into DIR/plots/")
+    swp.add_argument("--dry-run", action="store_true",
+                     help="check the sweep and list its runs, run nothing")
+
+    plt = sub.add_parser("plot", help="draw the figures of a sweep's results folder")
+    plt.add_argument("dir", metavar="DIR", type=Path, help="a sweep's results folder")
     return parser
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1024, got {value}")
+    return value
 
 
 def _default_out(name: str, algorithm: str, seed: int) -> Path:
@@ -182,10 +210,99 @@ def _validate(args) -> int:
     return EXIT_OK
 
 
+def _sweep(args) -> int:
+    from . import sweep as sw
+    from .report import atomic_write
+    from .scenario.sweep_file import load_sweep
+
+    spec = load_sweep(args.file)
+    out = args.out or Path("runs") / f"sweep-{spec.name}"
+    if args.dry_run:
+        for run in spec.runs:
+            print(run.run_id, run.replicate, run.seed, json.dumps(run.params))
+        print(f"{args.file}: ok ({len(spec.runs)} runs)")
+        return EXIT_OK
+    results = sw.Results(out, spec)
+    try:
+        results.open()
+    except sw.SweepFolderError as exc:
+        raise UsageError(str(exc)) from None
+    todo = [r for r in spec.runs if r.run_id not in results.records]
+    try:
+        pool = (sw.dask_pool(args.scheduler, args.workers) if args.scheduler
+                else sw.local_pool(args.workers))
+    except sw.SweepFolderError as exc:
+        raise UsageError(str(exc)) from None
+    print(f"sweep {spec.name}: {len(spec.runs)} runs, {len(spec.runs) - len(todo)} already in "
+          f"{out}; running {len(todo)} on {pool.kind}", file=sys.stderr)
+    bar = _progress(len(todo))
+    try:
+        sw.execute(todo, pool, results, progress=lambda run, outcome: bar.update(1),
+                   in_flight=2 * args.workers)
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"manet-sim: interrupted; {len(results.records)} of {len(spec.runs)} runs kept in "
+              f"{out}; run the same command again to continue", file=sys.stderr)
+        return 130
+    except sw.ExecutorBroke as exc:
+        bar.close()
+        print(f"manet-sim: the executor failed ({exc}); {len(results.records)} of "
+              f"{len(spec.runs)} runs kept in {out}; run the same command again to continue",
+              file=sys.stderr)
+        return EXIT_INTERNAL
+    bar.close()
+    order = {r.run_id: i for i, r in enumerate(spec.runs)}
+    records = sorted((r for r in results.records.values() if r["run_id"] in order),
+                     key=lambda r: order[r["run_id"]])
+    keys = list(spec.keys)
+    rows = sw.aggregate(records, keys)
+    atomic_write(out / sw.SUMMARY_CSV, sw.summary_csv(rows, keys))
+    print(sw.summary_table(rows, keys))
+    if args.plot:
+        _sweep_plots(out, records, keys)
+    errors = sum(r.get("status") != "ok" for r in records)
+    print(f"written to {out}")
+    if errors:
+        print(f"manet-sim: {errors} run(s) raised; their error is in {out / sw.RESULTS_CSV}",
+              file=sys.stderr)
+        return EXIT_INTERNAL
+    return EXIT_OK
+
+
+def _progress(total: int):
+    from tqdm import tqdm
+    return tqdm(total=total, unit="run", file=sys.stderr, dynamic_ncols=True,
+                disable=None if total else True)
+
+
+def _sweep_plots(out: Path, records: list[dict], keys: list[str]) -> None:
+    from .plots import sweep_figures
+    written = sweep_figures(records, keys, out / "plots")
+    for path in written:
+        print(f"  figure {path}")
+    if not written:
+        print("  no figures: no parameter with two or more values besides the algorithm")
+
+
+def _plot(args) -> int:
+    from . import sweep as sw
+    if not (args.dir / sw.RESULTS_JSONL).is_file():
+        raise UsageError(f"{args.dir}: not a sweep's results folder (no {sw.RESULTS_JSONL})")
+    manifest = args.dir / sw.MANIFEST
+    records = sw.read_records(args.dir)
+    try:
+        keys = json.loads(manifest.read_text())["keys"]
+    except (OSError, ValueError, KeyError, TypeError):
+        keys = list(dict.fromkeys(k for r in records for k in r.get("params", {})))
+    _sweep_plots(args.dir, records, keys)
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"run": _run, "compare": _compare, "validate": _validate}[args.command](args)
+        return {"run": _run, "compare": _compare, "validate": _validate, "sweep": _sweep,
+                "plot": _plot}[args.command](args)
     except ScenarioError as exc:
         for problem in exc.problems:
             print(problem, file=sys.stderr)

@@ -204,3 +204,66 @@ def animate(trace: Trace, path: Path, title: str, frames: int = 120, fps: int = 
     anim.save(path, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return path
+
+
+# --- sweeps ---------------------------------------------------------------------
+
+SWEEP_PANELS = (("travel_time_s", "travel time (s)", 1.0),
+                ("comm_failure_pct", "comm failure (%)", 1.0),
+                ("feasible", "feasible (%)", 100.0),
+                ("min_distance_m", "min distance (m)", 1.0))
+
+
+def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]:
+    """One figure per swept parameter (besides ``algorithm``) with two or more
+    values: each metric against it, one line per algorithm, mean and 95 %
+    interval over every run at that value (seeds and the other parameters
+    pooled). Returns the files written."""
+    from .sweep import metric_values, stats
+
+    plt = _pyplot()
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    algorithms = sorted({(r.get("summary") or {}).get("algorithm") or
+                         r.get("params", {}).get("algorithm", "?") for r in records})
+    for key in keys:
+        if key == "algorithm":
+            continue
+        values = list(dict.fromkeys(r.get("params", {}).get(key) for r in records))
+        if len(values) < 2:
+            continue
+        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+        if numeric:
+            values.sort()
+        xs = values if numeric else list(range(len(values)))
+        fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
+        for ax, (metric, label, scale) in zip(axes.flat, SWEEP_PANELS):
+            for n, (algorithm, color) in enumerate(zip(algorithms, _colors(len(algorithms)))):
+                mean, err, at = [], [], []
+                for x, v in zip(xs, values):
+                    group = [r for r in records if r.get("params", {}).get(key) == v and
+                             ((r.get("summary") or {}).get("algorithm") or
+                              r.get("params", {}).get("algorithm", "?")) == algorithm]
+                    st = stats(metric_values(group, metric))
+                    if st["mean"] is not None:
+                        at.append(x)
+                        mean.append(st["mean"] * scale)
+                        err.append((st["ci95"] or 0.0) * scale)
+                if at:
+                    ax.errorbar(np.asarray(at, float) + 0.01 * n * (xs[-1] - xs[0] or 1), mean,
+                                yerr=err, marker="o", ms=4, capsize=3, color=color,
+                                label=algorithm)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+            if not numeric:
+                ax.set_xticks(xs, [str(v) for v in values])
+        for ax in axes[-1]:
+            ax.set_xlabel(key)
+        axes.flat[0].legend(fontsize=8)
+        fig.suptitle(f"{len(records)} runs · mean and 95 % interval over the runs at each value")
+        fig.tight_layout()
+        path = out / f"{key}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written

@@ -19,7 +19,7 @@ TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "
 MESSAGE_COLUMNS = ("id", "t_send", "t_deliver", "kind", "src", "dst", "status")
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
@@ -91,7 +91,7 @@ def write_run(result: Result, out: Path) -> list[Path]:
     files["summary.json"] = summary_json(result.summary)  # last: its presence marks a whole run
     written = []
     for name, text in files.items():
-        _atomic_write(out / name, text)
+        atomic_write(out / name, text)
         written.append(out / name)
     return written
 

@@ -1,3 +1,4 @@
+import manet_sim  # noqa: F401 - first, so that linear algebra runs on one thread
 import textwrap
 from pathlib import Path
 

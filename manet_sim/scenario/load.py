@@ -31,6 +31,7 @@ from .model import (
     UniformDelay,
     Vec2,
 )
+from .layouts import Layout, generate
 from .yaml_source import Document, read_document
 
 MAX_LISTED = 20  # problems of one kind listed before the rest are summarised
@@ -225,8 +226,11 @@ class _Reader:
         return got
 
     def robots(self, value, path: Path, defaults: RobotParams | None):
+        if isinstance(value, dict):
+            return self.generated(value, path, defaults)
         if not isinstance(value, list):
-            self.fail(path, f"expected a list of robot entries, got {describe(value)}")
+            self.fail(path, f"expected a list of robot entries or a mapping with 'generate', "
+                      f"got {describe(value)}")
             return None
         if not value:
             self.fail(path, "expected at least one robot, got an empty list")
@@ -257,6 +261,14 @@ class _Reader:
                           f"(first at robots[{seen[r.id]}])")
             seen.setdefault(r.id, i)
         return tuple(out)
+
+    def generated(self, value: dict, path: Path, defaults: RobotParams | None):
+        layout = self.section(Layout, value, path)
+        if layout is None:
+            return None
+        starts, goals = generate(layout)
+        params = defaults or RobotParams()
+        return tuple(Robot(i + 1, s, g, params) for i, (s, g) in enumerate(zip(starts, goals)))
 
     def events(self, value, path: Path):
         if not isinstance(value, list):
