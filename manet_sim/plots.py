@@ -229,9 +229,10 @@ def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]
     for key in keys:
         if key == "algorithm":
             continue
-        values = list(dict.fromkeys(r.get("params", {}).get(key) for r in records))
+        values = list(dict.fromkeys(r.get("params", {}).get(key) for r in records
+                                    if not isinstance(r.get("params", {}).get(key), (dict, list))))
         if len(values) < 2:
-            continue
+            continue  # one value, or mappings (a whole delay model, say): no axis
         numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
         if numeric:
             values.sort()
@@ -255,6 +256,8 @@ def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]
                                 label=algorithm)
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
+            if metric == "feasible":
+                ax.set_ylim(-5, 105)
             if not numeric:
                 ax.set_xticks(xs, [str(v) for v in values])
         for ax in axes[-1]:

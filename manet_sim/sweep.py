@@ -412,7 +412,10 @@ def _pm(st: dict, scale: float = 1.0, digits: int = 2, unit: str = "") -> str:
 
 
 def summary_table(rows: list[dict], keys: list[str]) -> str:
-    """The aggregated table as text: mean ± 95 % interval over seeds."""
+    """The aggregated table as text: mean ± 95 % interval over seeds. Keys
+    that take one value only are left out (summary.csv has them)."""
+    keys = [k for k in keys if len({json.dumps(r["params"][k], sort_keys=True)
+                                    for r in rows}) > 1] or keys[:1]
     head = keys + ["runs", "feasible", "travel time (s)", "comm failure (%)", "min distance (m)",
                    "collided"]
     body = []

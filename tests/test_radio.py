@@ -39,7 +39,7 @@ def send_at(env, radio, schedule):
     """schedule: list of (time, sender); each send carries a running seq."""
     def proc():
         for seq, (t, s) in enumerate(sorted(schedule)):
-            yield env.timeout(t - env.now)
+            yield env.timeout(max(0.0, t - env.now))  # equal times: no negative rounding
             radio.broadcast(s, Ping(s, seq))
     env.process(proc())
 
