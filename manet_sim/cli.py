@@ -55,12 +55,20 @@ def _common(parser: argparse.ArgumentParser, out: str, json_help: str) -> None:
     parser.add_argument("--json", action="store_true", help=json_help)
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad usage is one line (not the whole usage block), exit status 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="manet-sim",
         description="Simulate robot teams planning their motion over a mobile ad hoc network.")
     parser.add_argument("--version", action="version", version=f"manet-sim {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_Parser)
 
     run = sub.add_parser("run", help="run one scenario and write its trace")
     run.add_argument("file", metavar="FILE", help="scenario YAML file")

@@ -9,6 +9,10 @@ distance to the goal.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import struct
+
 import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
@@ -138,6 +142,42 @@ def _r(x: float | None, digits: int = 6) -> float | None:
     return None if x is None else round(float(x), digits)
 
 
+def _payload(value, h) -> None:
+    """Feed one payload field to the hash, exactly (floats by their bits)."""
+    if hasattr(value, "breaks") and hasattr(value, "coefs"):  # a Trajectory
+        h.update(np.ascontiguousarray(value.breaks, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(value.coefs, dtype="<f8").tobytes())
+    elif isinstance(value, (tuple, list)):
+        h.update(b"(")
+        for v in value:
+            _payload(v, h)
+        h.update(b")")
+    elif isinstance(value, float):
+        h.update(struct.pack("<d", value))
+    else:
+        h.update(repr(value).encode())
+    h.update(b"|")
+
+
+def fingerprint(trace: Trace) -> str:
+    """SHA-256 of the ordered message log: per broadcast its send time, kind,
+    sender and payload fields (a plan's trajectory by its coefficients), and
+    per receiver its id, delivery time and whether it was lost. Two runs with
+    the same fingerprint exchanged the same messages at the same instants,
+    so they moved the same way."""
+    h = hashlib.sha256()
+    for t, src, message, receivers, delays, lost in trace.messages.items():
+        h.update(struct.pack("<dq", t, src))
+        h.update(message.KIND.encode())
+        for f in dataclasses.fields(message):
+            _payload(getattr(message, f.name), h)
+        n = len(receivers)
+        h.update(np.asarray(receivers, dtype="<i8").tobytes())
+        h.update((t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes())
+        h.update(np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())
+    return h.hexdigest()
+
+
 def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int) -> dict:
     """The summary object of SPEC §6."""
     ids = trace.ids
@@ -179,6 +219,7 @@ def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int) -> dict
         "messages_lost": sum(c["lost"] for c in counts.values()),
         "traffic": counts,
         "solver": solver,
+        "fingerprint": fingerprint(trace),
         "t_end": _r(trace.t_end),
         "robots": [
             {"id": ids[i], "arrival_s": _r(arrivals[i]), "comm_failure_pct": _r(comm_per[i], 4),

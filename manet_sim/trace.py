@@ -33,6 +33,13 @@ class MessageLog:
     def __len__(self) -> int:
         return len(self._records)
 
+    def items(self):
+        """(t_send, src, message, receivers, delays, lost) per broadcast, in
+        send order; ``delays`` is one number or one per receiver, ``lost``
+        None or a mask over the receivers."""
+        for (t, src, _, rec, delays, lost), message in zip(self._records, self.payloads):
+            yield t, src, message, rec, delays, lost
+
     def broadcasts(self):
         """(id, t_send, src, message) per broadcast, in send order."""
         for m, ((t, src, *_), message) in enumerate(zip(self._records, self.payloads)):

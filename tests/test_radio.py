@@ -3,12 +3,20 @@
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 import simpy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from manet_sim.core.motion import direct_trajectory
-from manet_sim.scenario.model import ConstantDelay, DistanceDelay, UniformDelay
+from manet_sim.scenario.model import (
+    BurstLoss,
+    ConstantDelay,
+    DistanceDelay,
+    ExponentialJitter,
+    UniformDelay,
+    UniformJitter,
+)
 from manet_sim.trace import MessageLog
 from manet_sim.world.kinematics import Kinematics
 from manet_sim.world.radio import Radio
@@ -21,14 +29,15 @@ class Ping:
     seq: int
 
 
-def build(starts, goals, ranges, delay, loss, seed=0):
+def build(starts, goals, ranges, delay, loss, seed=0, burst=None, jitter=None):
     env = simpy.Environment()
     kin = Kinematics(env, len(starts))
     trajs = [direct_trajectory(s, g, 1.0, 1.0) for s, g in zip(starts, goals)]
     for i, tr in enumerate(trajs):
         kin.follow(i, tr)
     log = MessageLog()
-    radio = Radio(env, kin, np.asarray(ranges, float), delay, loss, seed, log)
+    radio = Radio(env, kin, np.asarray(ranges, float), delay, loss, seed, log, burst=burst,
+                  jitter=jitter)
     got = []
     for j in range(len(starts)):
         radio.attach(j, {Ping: lambda m, j=j: got.append((env.now, j, m))})
@@ -142,3 +151,73 @@ def test_uniform_delays_cover_their_interval_and_streams_are_seeded():
     assert not np.array_equal(a, delays(2))
     assert a.min() >= 0.01 - 1e-12 and a.max() <= 0.02 + 1e-12
     assert a.min() < 0.011 and a.max() > 0.019
+
+
+# --- faults: burst loss and jitter ------------------------------------------------
+
+
+def link_losses(burst, loss=0.0, n_msgs=20_000, seed=7, jitter=None):
+    """Loss of each message on the link 0 -> 1, in send order."""
+    env, radio, _, log, _ = build([(0, 0), (1, 0)], [(0, 0), (1, 0)], [3, 3],
+                                  ConstantDelay(0.001), loss, seed=seed, burst=burst,
+                                  jitter=jitter)
+    send_at(env, radio, [(k * 0.01, 0) for k in range(n_msgs)])
+    env.run()
+    return np.array([lost for *_, lost in log.rows()]), log
+
+
+def test_burst_loss_has_its_stationary_rate_and_comes_in_bursts():
+    burst = BurstLoss(p_bad=0.02, p_good=0.2, loss_bad=1.0, loss_good=0.0)
+    lost, _ = link_losses(burst)
+    assert burst.mean_loss == pytest.approx(0.02 / 0.22)
+    assert abs(lost.mean() - burst.mean_loss) < 0.02
+    # after a loss the next message is lost with probability 1 - p_good
+    after = lost[1:][lost[:-1]]
+    assert abs(after.mean() - 0.8) < 0.03
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[0, lost.astype(int), 0])))[::2]
+    assert abs(runs.mean() - 1 / 0.2) < 0.6  # mean burst length 1 / p_good
+
+
+def test_bernoulli_loss_stays_independent():
+    lost, _ = link_losses(None, loss=0.3)
+    after = lost[1:][lost[:-1]]
+    assert abs(after.mean() - 0.3) < 0.03
+
+
+def test_burst_loss_is_kept_per_link():
+    burst = BurstLoss(p_bad=0.05, p_good=0.2)
+    env, radio, _, log, _ = build([(0, 0), (1, 0), (2, 0)], [(0, 0), (1, 0), (2, 0)], [3] * 3,
+                                  ConstantDelay(0.001), 0.0, seed=3, burst=burst)
+    send_at(env, radio, [(k * 0.01, 0) for k in range(5000)])
+    env.run()
+    rows = list(log.rows())
+    to1 = np.array([lost for *_, dst, lost in rows if dst == 1])
+    to2 = np.array([lost for *_, dst, lost in rows if dst == 2])
+    assert to1.any() and to2.any() and not np.array_equal(to1, to2)
+
+
+def test_jitter_adds_its_delay_and_draws_from_its_own_stream():
+    uniform = UniformJitter(max=0.01)
+    env, radio, _, log, got = build([(0, 0), (1, 0)], [(0, 0), (1, 0)], [3, 3],
+                                    ConstantDelay(0.002), 0.0, seed=4, jitter=uniform)
+    send_at(env, radio, [(k * 0.1, 0) for k in range(2000)])
+    env.run()
+    delays = np.array([t_deliver - t_send for _, t_send, t_deliver, *_ in log.rows()])
+    assert delays.min() >= 0.002 - 1e-12 and delays.max() <= 0.012 + 1e-12
+    assert abs(delays.mean() - 0.007) < 0.0005
+    expo = ExponentialJitter(mean=0.004)
+    lost_plain, _ = link_losses(BurstLoss(p_bad=0.05), loss=0.1, n_msgs=3000)
+    lost_jitter, log = link_losses(BurstLoss(p_bad=0.05), loss=0.1, n_msgs=3000, jitter=expo)
+    assert np.array_equal(lost_plain, lost_jitter)  # jitter does not disturb the loss draws
+    d = np.array([t_deliver - t_send for _, t_send, t_deliver, *_ in log.rows()]) - 0.001
+    assert abs(d.mean() - 0.004) < 0.0005
+
+
+def test_jitter_can_reorder_messages_on_a_link():
+    env, radio, _, _, got = build([(0, 0), (1, 0)], [(0, 0), (1, 0)], [3, 3],
+                                  ConstantDelay(0.001), 0.0, seed=2,
+                                  jitter=UniformJitter(max=0.01))
+    send_at(env, radio, [(k * 0.001, 0) for k in range(200)])
+    env.run()
+    seqs = [m.seq for _, j, m in got]
+    assert sorted(seqs) == list(range(200)) and seqs != sorted(seqs)

@@ -91,6 +91,7 @@ class Router:
         self.leader: RobotId = leader
         self.layer = self.n
         self.access: RobotId | None = None
+        self.last_access: RobotId | None = None  # the access robot before a timeout
         self.relays: dict = {}  # robot -> its layer: others that relayed the current update
         self.last_relays: dict = {}  # the same for the update before
         self.is_leader = False
@@ -149,6 +150,7 @@ class Router:
         self.is_leader = False
         self.term, self.update, self.precedence = msg.term, msg.update, msg.precedence
         self.leader, self.layer, self.access = msg.leader, msg.layer, msg.sender
+        self.last_access = None
         self.last_relays, self.relays = self.relays, {}
         self.connected = True
         self._heard_at, self._passed = now, 0
@@ -167,6 +169,7 @@ class Router:
             return NOTHING
         if self.connected:
             self.connected = False
+            self.last_access = self.access
             self.layer, self.access = self.n, None
             self.relays, self.last_relays = {}, {}
             self._schedule()

@@ -30,7 +30,7 @@ class Problem:
         where = self.source
         if self.line is not None:
             where += f":{self.line}:{self.column}"
-        return f"{where}: {self.key}: {self.message}"
+        return f"{where}: {self.key}: {self.message}".replace("\n", " ")  # one line each
 
 
 class ScenarioError(ValueError):

@@ -22,8 +22,10 @@ from .model import (
     DELAY_MODELS,
     EVENT_ACTIONS,
     MAX_ROBOTS,
+    JITTER_MODELS,
     DelayModel,
     Event,
+    JitterModel,
     Robot,
     RobotId,
     RobotParams,
@@ -32,7 +34,7 @@ from .model import (
     Vec2,
 )
 from .layouts import Layout, generate
-from .yaml_source import Document, read_document
+from .yaml_source import Document, Refused, read_document
 
 MAX_LISTED = 20  # problems of one kind listed before the rest are summarised
 
@@ -170,7 +172,9 @@ class _Reader:
         if hint == Vec2:
             return self.vec2(value, path)
         if hint == DelayModel:
-            return self.delay(value, path)
+            return self.modelled(value, path, DELAY_MODELS)
+        if hint == JitterModel:
+            return self.modelled(value, path, JITTER_MODELS)
         if is_dataclass(hint):
             return self.section(hint, value, path, default)
         raise TypeError(f"no reader for {hint!r}")
@@ -208,24 +212,27 @@ class _Reader:
                 values[f.name] = f.default_factory()
         return cls(**values) if ok else None
 
-    def delay(self, value, path: Path) -> DelayModel | None:
+    def modelled(self, value, path: Path, models: dict):
+        """A mapping whose 'model' key picks the dataclass that reads the rest."""
         if not isinstance(value, dict):
             self.fail(path, f"expected a mapping with 'model', got {describe(value)}")
             return None
         model = value.get("model")
-        if model not in DELAY_MODELS:
+        if not isinstance(model, str) or model not in models:
             where = path + ("model",) if "model" in value else path
-            names = ", ".join(DELAY_MODELS)
-            self.fail(where, f"expected a delay model ({names}), got {describe(model)}",
+            names = ", ".join(models)
+            self.fail(where, f"expected a {path[-1]} model ({names}), got {describe(model)}",
                       at_key="model" not in value)
             return None
-        got = self.section(DELAY_MODELS[model], value, path, extra_allowed=("model",))
+        got = self.section(models[model], value, path, extra_allowed=("model",))
         if isinstance(got, UniformDelay) and got.low > got.high:
             self.fail(path + ("high",), f"expected at least low ({got.low:g}), got {got.high:g}")
             return None
         return got
 
     def robots(self, value, path: Path, defaults: RobotParams | None):
+        if isinstance(value, Refused):
+            return None  # too long to read; the parser said so
         if isinstance(value, dict):
             return self.generated(value, path, defaults)
         if not isinstance(value, list):

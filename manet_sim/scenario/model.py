@@ -133,12 +133,65 @@ DelayModel = Union[ConstantDelay, UniformDelay, DistanceDelay]
 
 
 @dataclass(frozen=True)
+class NoJitter:
+    model = "none"
+
+
+@dataclass(frozen=True)
+class UniformJitter:
+    model = "uniform"
+    max: float = key("s; each delivery is late by a uniform draw in [0, max]", required=True,
+                     check=non_negative)
+
+
+@dataclass(frozen=True)
+class ExponentialJitter:
+    model = "exponential"
+    mean: float = key("s; each delivery is late by an exponential draw of this mean",
+                      required=True, check=non_negative)
+
+
+JITTER_MODELS = {cls.model: cls for cls in (NoJitter, UniformJitter, ExponentialJitter)}
+JitterModel = Union[NoJitter, UniformJitter, ExponentialJitter]
+
+
+def probability_above_zero(x: float) -> str | None:
+    return None if 0 < x <= 1 else "expected a probability in (0, 1]"
+
+
+@dataclass(frozen=True)
+class BurstLoss:
+    """Gilbert–Elliott loss: every directed link (sender, receiver) is good or
+    bad, and steps its two-state Markov chain once per message sent on it."""
+
+    p_bad: float = key("per message on a good link: probability that it turns bad "
+                       "(0: no bursts)", 0.0, check=probability)
+    p_good: float = key("per message on a bad link: probability that it turns good "
+                        "(mean burst length 1 / p_good messages)", 0.25,
+                        check=probability_above_zero)
+    loss_bad: float = key("probability that a message on a bad link is lost", 1.0,
+                          check=probability)
+    loss_good: float = key("probability that a message on a good link is lost", 0.0,
+                           check=probability)
+
+    @property
+    def mean_loss(self) -> float:
+        """The long-run share of messages lost on one link."""
+        bad = self.p_bad / (self.p_bad + self.p_good)
+        return bad * self.loss_bad + (1 - bad) * self.loss_good
+
+
+@dataclass(frozen=True)
 class RadioConfig:
     delay: DelayModel = key(
         "delivery delay model: {model: constant, value} | {model: uniform, low, high} | "
         "{model: distance, base, per_meter}", ConstantDelay())
-    loss: float = key("probability that one receiver misses one message", 0.0,
-                      check=probability)
+    loss: float = key("probability that one receiver misses one message (independent, "
+                      "on top of any burst loss)", 0.0, check=probability)
+    burst: BurstLoss = field(default_factory=BurstLoss)
+    jitter: JitterModel = key(
+        "extra delay on top of the delay model, per delivery: {model: none} | "
+        "{model: uniform, max} | {model: exponential, mean}", NoJitter())
 
 
 @dataclass(frozen=True)

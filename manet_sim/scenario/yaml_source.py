@@ -14,12 +14,27 @@ from dataclasses import dataclass, field
 import yaml
 
 from .errors import Path, Problem, ScenarioError, dotted
+from .model import MAX_ROBOTS
 
-MAX_FILE_BYTES = 8 * 1024 * 1024
-MAX_NODES = 2_000_000
+MAX_FILE_BYTES = 2 * 1024 * 1024  # 10 000 robots written out take about 0.6 MiB
+MAX_NODES = 500_000
 MAX_DEPTH = 64
 
 _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class Refused:
+    """Stands for a value refused while parsing (its problem is recorded):
+    a list longer than its limit is not built at all."""
+
+    def __init__(self, length: int):
+        self.length = length
+
+    def __repr__(self) -> str:
+        return f"<refused list of {self.length}>"
+
+
+LIST_LIMITS = {("robots",): (MAX_ROBOTS, "robots")}  # path -> (longest, what the entries are)
 
 
 class _Loader(_Base):  # type: ignore[misc, valid-type]
@@ -103,8 +118,14 @@ def parse_text(text: str, source: str) -> Document:
         what = exc.problem or exc.context or "invalid YAML"
         line, col = (mark.line + 1, mark.column + 1) if mark else (None, None)
         raise ScenarioError([Problem(source, line, col, "(syntax)", f"YAML syntax error: {what}")]) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow
+        line = text.count("\n", 0, exc.position) + 1
+        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        raise ScenarioError([Problem(source, line, col, "(syntax)",
+                                     f"character #x{exc.character:04x} is not allowed in YAML")]) from None
     except yaml.YAMLError as exc:
-        raise ScenarioError([Problem(source, None, None, "(syntax)", f"YAML error: {exc}")]) from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ScenarioError([Problem(source, None, None, "(syntax)", f"YAML error: {first}")]) from None
     except RecursionError:
         raise ScenarioError([Problem(source, None, None, "(syntax)", f"nested deeper than {MAX_DEPTH} levels; refused")]) from None
     if node is None:
@@ -155,6 +176,11 @@ class _Builder:
         self.active.add(id(node))
         try:
             if isinstance(node, yaml.SequenceNode):
+                limit, what = LIST_LIMITS.get(path, (None, ""))
+                if limit is not None and len(node.value) > limit:
+                    self._fail(node, path, f"expected at most {limit} {what}, got "
+                                           f"{len(node.value)}; refused")
+                    return Refused(len(node.value))
                 return [self.build(item, path + (i,), depth + 1) for i, item in enumerate(node.value)]
             return self._mapping(node, path, depth)
         finally:

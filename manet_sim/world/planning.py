@@ -5,7 +5,8 @@ At each round k (local time k·Tc) the robot
 1. ranks itself against the robots its sensors detect, using the layer and
    neighbour count each announced in its latest beacon (Algorithm 3): the
    ones ranked before it form C_n,col; C_n,com is its access robot under
-   `adaptive`, the access robot of the first routing round under
+   `adaptive` (after missed updates, the last one, while it still beacons
+   from a layer), the access robot of the first routing round under
    `fixed-topology`, and nothing under `collision-only`;
 2. waits for the PLAN of round k of every robot in C_n,col ∪ C_n,com, at
    most ``wait_fraction`` · Tc; a predecessor still missing then is planned
@@ -97,9 +98,18 @@ class RoundPlanner:
         if self.algorithm == "fixed-topology":
             return self.fixed_access
         r = self.agent.router
-        if r.access is None or not r.connected:
-            return None
-        return self._index_of[r.access]
+        if r.access is not None and r.connected:
+            return self._index_of[r.access]
+        # Missed updates (loss) but the access robot still beacons, and from
+        # a layer: keep staying in its range rather than plan with no range
+        # constraint and drift off. The routing itself still counts this
+        # robot disconnected until an update arrives.
+        if r.last_access is not None:
+            info = self.agent.neighbours.get(r.last_access)
+            if (info is not None and info.layer is not None and info.layer < r.n
+                    and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
+                return self._index_of[r.last_access]
+        return None
 
     def _relays(self) -> list[int]:
         """Other robots that relayed the current update from no deeper a layer

@@ -3,8 +3,13 @@
 A broadcast by robot s at time t reaches every other robot j with
 |p_s(t) - p_j(t)| <= min(Rbar_s, Rbar_j), the range being checked once, at
 send time. Each receiver independently loses the message with probability
-``loss``; the others get it after a delay drawn from the delay model. Delay
-and loss draw from their own seeded streams.
+``loss`` (Bernoulli), and on top of that by Gilbert–Elliott burst loss: each
+directed link (sender, receiver) is good or bad and steps its Markov chain
+once per message sent on it, losing the message with ``loss_good`` or
+``loss_bad``. The others get it after a delay drawn from the delay model plus
+a jitter draw. Delay, jitter, Bernoulli loss and burst loss each draw from
+their own seeded stream. Jitter makes delays differ per receiver and may
+reorder two messages on one link (the routing's stamps are built for that).
 
 Every delivery is one SimPy timeout with one callback (no process per
 message). The in-range set of a sender is computed by one vectorised
@@ -24,7 +29,17 @@ import simpy
 
 from ..core.geometry import in_range, squared_distances_xy
 from ..core.streams import stream
-from ..scenario.model import ConstantDelay, DelayModel, DistanceDelay, UniformDelay
+from ..scenario.model import (
+    BurstLoss,
+    ConstantDelay,
+    DelayModel,
+    DistanceDelay,
+    ExponentialJitter,
+    JitterModel,
+    NoJitter,
+    UniformDelay,
+    UniformJitter,
+)
 from ..trace import MessageLog
 from .kinematics import Kinematics
 
@@ -49,9 +64,46 @@ def delay_sampler(model: DelayModel, rng: np.random.Generator
     raise TypeError(f"unknown delay model {model!r}")
 
 
+def jitter_sampler(model: JitterModel, rng: np.random.Generator
+                   ) -> Callable[[int], np.ndarray] | None:
+    """A function (number of receivers) -> their extra delays; None for none."""
+    if isinstance(model, NoJitter) or getattr(model, "max", None) == 0 \
+            or getattr(model, "mean", None) == 0:
+        return None
+    if isinstance(model, UniformJitter):
+        high = float(model.max)
+        return lambda n: rng.uniform(0.0, high, n)
+    if isinstance(model, ExponentialJitter):
+        mean = float(model.mean)
+        return lambda n: rng.exponential(mean, n)
+    raise TypeError(f"unknown jitter model {model!r}")
+
+
+class GilbertElliott:
+    """Burst loss: the state of every directed link, stepped per message."""
+
+    def __init__(self, model: BurstLoss, n: int, rng: np.random.Generator):
+        self.p_bad, self.p_good = float(model.p_bad), float(model.p_good)
+        self.loss = np.array([model.loss_good, model.loss_bad], dtype=float)
+        self.n = n
+        self.rng = rng
+        self._bad: dict[int, np.ndarray] = {}  # sender -> bad flag per receiver
+
+    def lost(self, sender: int, receivers: np.ndarray) -> np.ndarray:
+        bad = self._bad.get(sender)
+        if bad is None:
+            bad = self._bad[sender] = np.zeros(self.n, dtype=bool)
+        now = bad[receivers]
+        u = self.rng.random((2, len(receivers)))
+        now = np.where(now, u[0] >= self.p_good, u[0] < self.p_bad)
+        bad[receivers] = now
+        return u[1] < self.loss[now.astype(np.intp)]
+
+
 class Radio:
     def __init__(self, env: simpy.Environment, kinematics: Kinematics, comm_range: np.ndarray,
-                 delay: DelayModel, loss: float, seed: int, log: MessageLog):
+                 delay: DelayModel, loss: float, seed: int, log: MessageLog,
+                 burst: BurstLoss | None = None, jitter: JitterModel | None = None):
         self.env = env
         self.kinematics = kinematics
         self.comm_range = np.asarray(comm_range, dtype=float)
@@ -60,6 +112,9 @@ class Radio:
         self._delay = delay_sampler(delay, stream(seed, "radio.delay"))
         self._loss = float(loss)
         self._loss_rng = stream(seed, "radio.loss")
+        self._burst = (GilbertElliott(burst, n, stream(seed, "radio.burst"))
+                       if burst is not None and burst.p_bad > 0 else None)
+        self._jitter = jitter_sampler(jitter or NoJitter(), stream(seed, "radio.jitter"))
         self._n = n
         self._handlers: dict[type, list] = {}  # message class -> callable per robot (or None)
         self._in_range: list[tuple | None] = [None] * n  # per sender: (epoch, idx, list, d2)
@@ -107,8 +162,14 @@ class Radio:
         receivers, targets, d2 = self.receivers(sender)
         delays = self._delay(d2, receivers)
         lost = None
-        if self._loss > 0 and targets:
-            lost = self._loss_rng.random(len(targets)) < self._loss
+        if targets:
+            if self._jitter is not None:
+                delays = delays + self._jitter(len(targets))
+            if self._loss > 0:
+                lost = self._loss_rng.random(len(targets)) < self._loss
+            if self._burst is not None:
+                bursts = self._burst.lost(sender, receivers)
+                lost = bursts if lost is None else lost | bursts
         self.log.record(self.env.now, sender, message, receivers, delays, lost)
         if not targets:
             return

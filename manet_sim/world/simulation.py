@@ -58,7 +58,8 @@ def run_world(scenario: Scenario, *, probe: Callable[[float, RoutingTable], None
     comm_range = np.array([r.params.comm_range for r in robots])
     sensor_range = np.array([r.params.sensor_range for r in robots])
     radio = Radio(env, kinematics, comm_range, scenario.radio.delay, scenario.radio.loss,
-                  scenario.seed, recorder.messages)
+                  scenario.seed, recorder.messages, burst=scenario.radio.burst,
+                  jitter=scenario.radio.jitter)
 
     def sensed(i: int) -> np.ndarray:
         """The robots robot i's sensors detect now (indices)."""
