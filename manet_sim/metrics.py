@@ -191,6 +191,8 @@ def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int) -> dict
                             else (None, [None] * len(ids)))
     stretch = layer_stretch(trace, samples) if chains is not None else None
     d_min, pair, t_min, collided = proximity(trace)
+    down = ~trace.alive[-1]  # failed and not recovered by the end
+    survivors = travel_time([a for a, d in zip(arrivals, down.tolist()) if not d])
     speed = np.linalg.norm(trace.vel, axis=2).max(axis=0)
     accel = np.linalg.norm(trace.acc, axis=2).max(axis=0)
     over = (speed > trace.max_speed * (1 + LIMIT_SLACK)) | (accel > trace.max_accel * (1 + LIMIT_SLACK))
@@ -203,6 +205,8 @@ def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int) -> dict
         "seed": seed,
         "feasible": bool(feasible),
         "travel_time_s": _r(travel),
+        "robots_failed": [ids[i] for i in np.flatnonzero(down)],
+        "travel_time_survivors_s": _r(survivors),
         "comm_failure_pct": _r(comm, 4),
         "routing_failure_pct": _r(routing, 4),
         "layer_stretch": stretch,

@@ -36,14 +36,16 @@ MANIFEST = "sweep.json"
 
 # summary fields copied into results.csv, by dotted path into summary.json
 SUMMARY_COLUMNS = (
-    "scenario", "algorithm", "feasible", "travel_time_s", "comm_failure_pct",
+    "scenario", "algorithm", "feasible", "travel_time_s", "travel_time_survivors_s",
+    "robots_failed", "comm_failure_pct",
     "routing_failure_pct", "min_distance_m", "collisions", "max_speed", "max_accel",
     "messages_sent", "messages_delivered", "messages_lost", "solver.solves",
     "solver.median_ms", "solver.p90_ms", "solver.failures", "solver.relaxed",
     "solver.stale_rounds", "solver.max_violation", "layer_stretch.stretched_pct", "t_end",
+    "fingerprint",
 )
 # metrics aggregated over seeds in summary.csv (feasible and collisions as rates)
-METRICS = ("feasible", "travel_time_s", "comm_failure_pct", "routing_failure_pct",
+METRICS = ("feasible", "travel_time_s", "travel_time_survivors_s", "comm_failure_pct", "routing_failure_pct",
            "min_distance_m", "collisions", "messages_sent", "solver.median_ms",
            "solver.stale_rounds")
 RUN_COLUMNS = ("run_id", "replicate", "seed", "status", "error", "wall_s")

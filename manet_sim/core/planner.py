@@ -289,6 +289,8 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
     second = bool(pb.avoid) and warm is not None
     fallbacks = [lambda: _initial_guess(pb, c, None),
                  lambda: _initial_guess(pb, c, None, toward_goal=True)]
+    if pb.avoid:  # a head-on meeting is a saddle for SLSQP: step aside to either side
+        fallbacks += [lambda: _sidestep(pb, c, +1.0), lambda: _sidestep(pb, c, -1.0)]
     best = None
     iterations = 0
     def keeps_clear(x) -> bool:
@@ -339,6 +341,23 @@ def _initial_guess(pb: Problem, c: _Compiled, warm: Trajectory | None,
         target[beyond] = p_end + np.outer(times[beyond] - warm.t_end, v_end)
     else:
         target = np.asarray(pb.position) + np.outer(c.tau, pb.velocity)
+    x, *_ = np.linalg.lstsq(c.wp, target - c.p0, rcond=None)
+    return x.ravel()
+
+
+def _sidestep(pb: Problem, c: _Compiled, side: float) -> np.ndarray:
+    """A start that brakes and steps sideways off the line to the nearest
+    robot to avoid, by its clearance (``side`` +1: to the left of that line,
+    -1: to the right). A robot that meets another exactly head-on sees no
+    gradient to either side; this gives the solver one."""
+    p = np.asarray(pb.position, dtype=float)
+    near = min(pb.avoid, key=lambda qd: float(np.hypot(*(qd[0].state(pb.t0)[0] - p))))
+    rel = near[0].state(pb.t0)[0] - p
+    dist = float(np.hypot(*rel))
+    rel = rel / dist if dist > 0 else np.array([1.0, 0.0])
+    perp = side * np.array([-rel[1], rel[0]])
+    reach = np.minimum(0.5 * pb.max_speed * c.tau, 2.0 * near[1])
+    target = p + np.outer(reach, perp) + np.outer(np.minimum(c.tau, 0.5), pb.velocity) * 0.5
     x, *_ = np.linalg.lstsq(c.wp, target - c.p0, rcond=None)
     return x.ravel()
 

@@ -40,8 +40,12 @@ robot, say) are avoided as obstacles where the sensors see them, and never
 waited for. So is, with its latest prediction, a sensed robot ranked after
 this one that reported finding no feasible plan within the last Tp / Tc
 rounds: Algorithm 3 alone lets a higher-priority robot drive into a
-lower-priority one that is squeezed and cannot get away in time. Every installed plan ends with a braking segment, so a robot
-whose plans stop coming stops safely.
+lower-priority one that is squeezed and cannot get away in time. Every
+installed plan ends with a braking segment, so a robot whose plans stop
+coming stops safely; its prediction (what it broadcasts) includes that
+segment. A sensed robot seen more than OFF_PLAN from its latest plan (one
+that crashed and is braking, before its beacons have gone stale) is
+predicted to brake from its sensed position and velocity instead.
 """
 
 from __future__ import annotations
@@ -58,6 +62,7 @@ from ..core.planner import Problem, check, solve
 from ..core.trajectory import Trajectory, resting, then
 from ..trace import RoundLog
 
+OFF_PLAN = 0.05  # m; a sensed robot this far from its latest plan is not following it
 MAX_HANDOVERS = 2  # relays besides the access robot a robot plans against each round
 
 
@@ -77,6 +82,7 @@ class RoundPlanner:
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
         self._waiting: tuple | None = None  # (round, pending indices, event)
+        self._handover: int | None = None  # the relay the latest plan stays in range of
         self._index_of = {a.id: a.index for a in team}
 
     # --- what the robot announces and knows -----------------------------------
@@ -99,7 +105,14 @@ class RoundPlanner:
             return self.fixed_access
         r = self.agent.router
         if r.access is not None and r.connected:
-            return self._index_of[r.access]
+            access = self._index_of[r.access]
+            if self._handover is not None and self._handover != access \
+                    and self._out_of_reach(access):
+                # The latest plan took this robot out of its access robot's
+                # range towards another relay; until routing follows, that
+                # relay is the one whose plan it can hear and must stay near.
+                return self._handover
+            return access
         # Missed updates (loss) but the access robot still beacons, and from
         # a layer: keep staying in its range rather than plan with no range
         # constraint and drift off. The routing itself still counts this
@@ -110,6 +123,16 @@ class RoundPlanner:
                     and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
                 return self._index_of[r.last_access]
         return None
+
+    def _out_of_reach(self, j: int) -> bool:
+        """Robot j is predicted out of this robot's radio range now."""
+        q = self._prediction(j, None)
+        if q is None:
+            return False
+        me = self.agent.index
+        here = self.agent.kinematics.trajectory[me].state(self.env.now)[0]
+        reach = min(self.agent.spec.params.comm_range, self.team[j].spec.params.comm_range)
+        return float(np.hypot(*(q.state(self.env.now)[0] - here))) > reach
 
     def _relays(self) -> list[int]:
         """Other robots that relayed the current update from no deeper a layer
@@ -144,11 +167,18 @@ class RoundPlanner:
                     event.succeed()
 
     def _prediction(self, j: int, seen_at: np.ndarray | None) -> Trajectory | None:
-        """What robot j will do: its latest plan while that covers now, else
-        standing where it was last seen (by the sensors or in its beacon)."""
+        """What robot j will do: its latest plan while that covers now (unless
+        the sensors see it more than OFF_PLAN off that plan: then braking
+        from its sensed position and velocity), else standing where it was
+        last seen (by the sensors or in its beacon)."""
         plan = self.plans.get(j)
         now = self.env.now
         if plan is not None and plan.trajectory.t_end > now:
+            if seen_at is not None and np.hypot(*(plan.trajectory.state(now)[0] - seen_at)) > OFF_PLAN:
+                # The sensors see it off its plan: it has stopped following
+                # plans (a crash, say). Expect it to brake from where it is.
+                p, v, _ = self.agent.kinematics.trajectory[j].state(now)
+                return braking_trajectory(p, v, self.team[j].spec.params.max_accel, now)
             return plan.trajectory
         if seen_at is not None:
             return resting(seen_at, now)
@@ -192,7 +222,11 @@ class RoundPlanner:
         # kept clear of too (their latest prediction), never waited for
         distressed = [j for j in ranks if j not in col and self._in_distress(j, k)]
         com = communication_conflicts(self._access())
-        pending = {j for j in set(col) | set(com)
+        # An access robot that ranks after this one (announced layers lag a
+        # routing update by half a period) waits for this robot's plan: it
+        # is planned against as predicted, not waited for, or both would wait.
+        awaited = set(col) | {j for j in com if j not in ranks or not me_rank < ranks[j]}
+        pending = {j for j in awaited
                    if self.plans.get(j) is None or self.plans[j].round != k}
         waited = len(pending)
         if pending:
@@ -208,14 +242,15 @@ class RoundPlanner:
             q = self._prediction(j, positions[j])
             if q is not None:
                 avoid.append((q, params.radius + self.team[j].spec.params.radius))
-        near_options = []  # one communication constraint per option
+        near_options, near_robots = [], []  # one communication constraint per option
         for j in com + [m for m in self._relays() if m not in com]:
             q = self._prediction(j, positions[j] if j in ranks or j in obstacles else None)
             if q is not None:
                 near_options.append(((q, min(params.comm_range,
                                              self.team[j].spec.params.comm_range)),))
+                near_robots.append(j)
         if not near_options:
-            near_options = [()]
+            near_options, near_robots = [()], [None]
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
             if not agent.alive:
@@ -230,7 +265,10 @@ class RoundPlanner:
                                avoid=tuple(avoid), stay_near=near, free_acceleration=from_rest),
                        warm=self.own)
                  for near in near_options]
-        sol = min(found, key=lambda s: (not s.ok, s.cost))  # the best feasible plan
+        best = min(range(len(found)), key=lambda i: (not found[i].ok, found[i].cost))
+        sol = found[best]  # the best feasible plan
+        # a plan that stays near a relay other than the access robot: a handover
+        self._handover = near_robots[best] if sol.ok and near_robots[best] not in com else None
         status = "ok" if sol.ok else "failed"
         if not sol.ok and near_options[0]:
             # No plan keeps the robot in range: stay as close as the hard

@@ -1,0 +1,72 @@
+"""Faults end to end: lossy and bursty radios, a crashed robot, a failed
+leader. The planner's rules for missing plans and failed solves must keep
+every other robot moving safely."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from manet_sim import load_scenario, simulate
+from manet_sim.scenario.model import BurstLoss, Event, UniformDelay
+from tests.conftest import PAPER_4, ROOT
+
+
+def paper_4(**radio):
+    s = load_scenario(PAPER_4)
+    return dataclasses.replace(s, radio=dataclasses.replace(
+        s.radio, delay=UniformDelay(0.001, 0.02), **radio))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scenario_1_under_20_percent_loss_completes_without_collision(seed):
+    result = simulate(dataclasses.replace(paper_4(loss=0.2), seed=seed))
+    s = result.summary
+    assert s["collisions"] == 0 and s["min_distance_m"] >= 0.3
+    assert s["travel_time_s"] is not None and s["travel_time_s"] < 15  # no deadlock
+    assert s["messages_lost"] > 0.1 * (s["messages_delivered"] + s["messages_lost"])
+
+
+def test_scenario_1_under_bursty_loss_keeps_its_links():
+    s = simulate(paper_4(burst=BurstLoss(p_bad=0.05, p_good=0.25))).summary
+    assert s["collisions"] == 0 and s["feasible"]
+    # robots that miss SYNCs keep planning against the access robot they still hear
+    assert s["comm_failure_pct"] < 5.0
+
+
+def test_a_crashed_robot_stays_put_and_the_others_get_past_it():
+    scenario = dataclasses.replace(load_scenario(PAPER_4), events=(Event(3.0, "fail", 4),))
+    result = simulate(scenario)
+    s, trace = result.summary, result.trace
+    assert s["robots_failed"] == [4] and s["travel_time_s"] is None
+    assert s["travel_time_survivors_s"] is not None and s["collisions"] == 0
+    k = trace.ids.index(4)
+    stopped = np.flatnonzero(np.linalg.norm(trace.vel[:, k], axis=1) < 1e-9)
+    after = stopped[stopped > np.searchsorted(trace.t, 3.0)]
+    assert len(after) and np.allclose(trace.pos[after, k], trace.pos[after[0], k])
+    assert not trace.alive[-1, k]
+
+
+def test_a_failed_leader_is_replaced_and_the_team_goes_on_safely():
+    scenario = dataclasses.replace(load_scenario(PAPER_4), events=(Event(3.0, "fail", 1),))
+    result = simulate(scenario)
+    s, trace = result.summary, result.trace
+    assert s["robots_failed"] == [1] and s["collisions"] == 0
+    later = trace.t > 6.0
+    assert set(trace.leader[later].tolist()) == {trace.ids.index(2)}  # the next in order
+    arrived = {r["id"]: r["arrival_s"] for r in s["robots"]}
+    assert arrived[2] is not None and arrived[4] is not None
+    # robot 3's goal is 4.7 m from robot 2's: only robot 1's goal could relay
+    # it, so under adaptive it waits at the edge of robot 2's range
+    assert arrived[3] is None
+    k2, k3 = trace.ids.index(2), trace.ids.index(3)
+    gap = np.linalg.norm(trace.pos[-1, k2] - trace.pos[-1, k3])
+    assert gap <= 3.0 + 1e-6
+
+
+def test_a_crash_at_the_end_of_the_16_robot_column_lets_everyone_else_arrive():
+    path = ROOT / "scenarios" / "paper-16-robots.yaml"
+    scenario = dataclasses.replace(load_scenario(path), events=(Event(4.0, "fail", 14),))
+    s = simulate(scenario).summary
+    assert s["robots_failed"] == [14] and s["collisions"] == 0
+    assert s["travel_time_survivors_s"] is not None
