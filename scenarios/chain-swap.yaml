@@ -1,10 +1,10 @@
 # Five robots 2.5 m apart in a line; the two ends must trade places by
 # passing the whole chain. Stresses the routing (the tree re-forms as the
 # ends pass) and collision avoidance in a corridor of robots.
-# Measured (seed 1): direct collides 7 times; collision-only and adaptive do
-# not finish by t_max and each has one collision: robots that have reached
-# their goals sit in the way, and the sequential planners find no way round
-# within the 2 s horizon. A known breakdown, kept as a regression target.
+# Measured (seed 1, `manet-sim compare`): collision-only 11.14 s and
+# adaptive 11.13 s, both feasible, 0 % comm failure; fixed-topology does not
+# finish (robots held by their first access robots). Robot 2 sits exactly on
+# robot 1's line: the planner's sidestep starts are what get them past.
 name: chain-swap
 description: A chain of five robots whose two ends swap places.
 seed: 1

@@ -63,6 +63,7 @@ from ..core.trajectory import Trajectory, resting, then
 from ..trace import RoundLog
 
 OFF_PLAN = 0.05  # m; a sensed robot this far from its latest plan is not following it
+OFF_STALE_PLAN = 0.01  # m; the same when its plan of this round has not come
 MAX_HANDOVERS = 2  # relays besides the access robot a robot plans against each round
 
 
@@ -83,6 +84,7 @@ class RoundPlanner:
         self.fixed_layer: int | None = None
         self._waiting: tuple | None = None  # (round, pending indices, event)
         self._handover: int | None = None  # the relay the latest plan stays in range of
+        self._round_k: int | None = None  # the round being planned
         self._index_of = {a.id: a.index for a in team}
 
     # --- what the robot announces and knows -----------------------------------
@@ -117,7 +119,7 @@ class RoundPlanner:
         # a layer: keep staying in its range rather than plan with no range
         # constraint and drift off. The routing itself still counts this
         # robot disconnected until an update arrives.
-        if r.last_access is not None:
+        if r.last_access is not None and not r.is_leader:
             info = self.agent.neighbours.get(r.last_access)
             if (info is not None and info.layer is not None and info.layer < r.n
                     and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
@@ -168,17 +170,21 @@ class RoundPlanner:
 
     def _prediction(self, j: int, seen_at: np.ndarray | None) -> Trajectory | None:
         """What robot j will do: its latest plan while that covers now (unless
-        the sensors see it more than OFF_PLAN off that plan: then braking
-        from its sensed position and velocity), else standing where it was
-        last seen (by the sensors or in its beacon)."""
+        the sensors see it more than OFF_PLAN off that plan, or OFF_STALE_PLAN
+        when its plan of this round has not come: then braking from its
+        sensed position and velocity), else standing where it was last seen
+        (by the sensors or in its beacon)."""
         plan = self.plans.get(j)
         now = self.env.now
         if plan is not None and plan.trajectory.t_end > now:
-            if seen_at is not None and np.hypot(*(plan.trajectory.state(now)[0] - seen_at)) > OFF_PLAN:
-                # The sensors see it off its plan: it has stopped following
-                # plans (a crash, say). Expect it to brake from where it is.
+            if seen_at is not None:  # sensed: where it is now
                 p, v, _ = self.agent.kinematics.trajectory[j].state(now)
-                return braking_trajectory(p, v, self.team[j].spec.params.max_accel, now)
+                stale = self._round_k is not None and plan.round < self._round_k
+                if np.hypot(*(plan.trajectory.state(now)[0] - p)) > (
+                        OFF_STALE_PLAN if stale else OFF_PLAN):
+                    # Off its plan: it has stopped following plans (a crash,
+                    # say). Expect it to brake from where it is.
+                    return braking_trajectory(p, v, self.team[j].spec.params.max_accel, now)
             return plan.trajectory
         if seen_at is not None:
             return resting(seen_at, now)
@@ -205,6 +211,7 @@ class RoundPlanner:
         agent, env = self.agent, self.env
         me = agent.index
         t_start = env.now
+        self._round_k = k
         params = agent.spec.params
         sensed = self._sensed(me)
         positions = agent.kinematics.positions()
@@ -225,7 +232,9 @@ class RoundPlanner:
         # An access robot that ranks after this one (announced layers lag a
         # routing update by half a period) waits for this robot's plan: it
         # is planned against as predicted, not waited for, or both would wait.
-        awaited = set(col) | {j for j in com if j not in ranks or not me_rank < ranks[j]}
+        # Nor is one predicted out of radio range: its plan cannot arrive.
+        awaited = set(col) | {j for j in com if (j not in ranks or not me_rank < ranks[j])
+                              and not self._out_of_reach(j)}
         pending = {j for j in awaited
                    if self.plans.get(j) is None or self.plans[j].round != k}
         waited = len(pending)
