@@ -18,6 +18,7 @@ from pathlib import Path
 
 import manet_sim  # noqa: F401 - before numpy: one BLAS thread
 from manet_sim import sweep as sw
+from manet_sim.scenario.sweep_file import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEPS = {"faults-4": "scenario 1 (4 robots)", "faults-16": "16 robots"}
@@ -27,7 +28,9 @@ START, END = "<!-- fault-table:start -->", "<!-- fault-table:end -->"
 def label(params: dict, leader) -> str:
     if "radio.loss" in params:
         p = params["radio.loss"]
-        return "no fault" if p == 0 else f"Bernoulli loss {p:.0%}"
+        copies = params.get("planner.plan_copies", 1)
+        text = "no fault" if p == 0 else f"Bernoulli loss {p:.0%}"
+        return text + (f", each PLAN sent {copies} times" if copies > 1 else "")
     if "radio.burst" in params:
         b = params["radio.burst"]
         mean = b["p_bad"] / (b["p_bad"] + b["p_good"])
@@ -99,7 +102,10 @@ def main() -> None:
                "--out", str(out), "--workers", str(args.workers)]
         print("$", " ".join(cmd[2:]), flush=True)
         subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
-        records = sw.read_records(out)
+        spec = load_sweep(str(ROOT / "scenarios" / "sweeps" / f"{name}.yaml"))
+        order = {r.run_id: i for i, r in enumerate(spec.runs)}
+        records = sorted((r for r in sw.read_records(out) if r["run_id"] in order),
+                         key=lambda r: order[r["run_id"]])
         base = manet_sim.load_scenario(ROOT / "scenarios" / ("paper-4-robots.yaml" if name ==
                                                              "faults-4" else "paper-16-robots.yaml"))
         seeds = len({r["replicate"] for r in records})

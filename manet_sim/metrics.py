@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 from .checks import layer_stretch, unit_disk_graph
 from .trace import NO_ACCESS, NO_LAYER, Trace
 
-LIMIT_SLACK = 1e-6  # relative slack when checking speeds and accelerations
+LIMIT_SLACK = 1e-4  # relative slack on speeds and accelerations: the planner's check tolerance
 
 
 def arrival_times(trace: Trace) -> list[float | None]:

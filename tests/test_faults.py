@@ -67,3 +67,22 @@ def test_a_crash_at_the_end_of_the_16_robot_column_lets_everyone_else_arrive():
     s = simulate(scenario).summary
     assert s["robots_failed"] == [14] and s["collisions"] == 0
     assert s["travel_time_survivors_s"] is not None
+
+
+def test_plan_copies_repeat_each_plan_and_cut_stale_rounds_under_loss():
+    lossy = paper_4(loss=0.3)
+    once = simulate(lossy).summary
+    twice = simulate(dataclasses.replace(lossy, planner=dataclasses.replace(
+        lossy.planner, plan_copies=2))).summary
+    assert twice["traffic"]["PLAN"]["sent"] == 2 * twice["solver"]["solves"]
+    assert once["traffic"]["PLAN"]["sent"] == once["solver"]["solves"]
+    assert twice["solver"]["stale_rounds"] < 0.75 * once["solver"]["stale_rounds"]
+    assert twice["collisions"] == 0
+
+
+def test_plan_copies_must_fit_in_the_wait():
+    from manet_sim import ScenarioError
+    doc = {"name": "c", "leader": 1, "planner": {"plan_copies": 30, "copy_gap": 0.01},
+           "robots": [{"id": 1, "start": [0, 0], "goal": [1, 0]}]}
+    with pytest.raises(ScenarioError, match="planner.copy_gap: expected the last copy"):
+        load_scenario(doc)

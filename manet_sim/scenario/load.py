@@ -373,6 +373,12 @@ def physical_checks(scenario: Scenario, doc: Document) -> list[Problem]:
         problems.append(doc.problem(("planner", "compute_time"),
                                     f"expected less than Tc ({t.Tc:g}), "
                                     f"got {scenario.planner.compute_time:g}"))
+    pl = scenario.planner
+    if (pl.plan_copies - 1) * pl.copy_gap >= pl.wait_fraction * t.Tc:
+        problems.append(doc.problem(("planner", "copy_gap"),
+                                    f"expected the last copy of a PLAN within the wait "
+                                    f"(plan_copies - 1) * copy_gap < wait_fraction * Tc "
+                                    f"({pl.wait_fraction * t.Tc:g} s), got {pl.copy_gap:g}"))
     r = scenario.routing
     if r.election <= r.timeout:
         problems.append(doc.problem(("routing", "election"),

@@ -228,6 +228,11 @@ class PlannerConfig:
     wait_fraction: float = key(
         "share of Tc a robot waits for its predecessors' plans before planning against "
         "the latest predictions it has", 0.5, check=in_range(0.0, 1.0))
+    plan_copies: int = key(
+        "times each PLAN is broadcast (1: once, as in the paper; more: repeated "
+        "copy_gap apart, so that one loss does not make a stale round)", 1,
+        check=at_least(1))
+    copy_gap: float = key("s; time between the copies of a PLAN", 0.01, check=positive)
 
 
 @dataclass(frozen=True)

@@ -320,6 +320,10 @@ class RoundPlanner:
         # what this robot will do if it plans no more: the plan and its
         # braking tail, so that others plan around the tail too
         prediction = agent.kinematics.trajectory[me]
-        agent.send(Plan(agent.id, k, prediction, distress=status in ("fallback", "braking", "failed")))
+        plan = Plan(agent.id, k, prediction, distress=status in ("fallback", "braking", "failed"))
+        agent.send(plan)
+        for copy in range(1, self.cfg.plan_copies):
+            env.timeout(copy * self.cfg.copy_gap).callbacks.append(
+                lambda _, plan=plan: agent.send(plan))
         self.log.record(me, k, t_start, t_ready, status, waited, missing, sol.seconds,
                         sol.iterations, sol.violation, len(avoid), len(near_options[0]))

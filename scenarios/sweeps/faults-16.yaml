@@ -14,6 +14,8 @@ cases:
   - {radio.loss: 0.3}
   - {radio.loss: 0.5}
   - {radio.burst: {p_bad: 0.05, p_good: 0.25}}
+  - {radio.loss: 0.1, planner.plan_copies: 3}
+  - {radio.loss: 0.2, planner.plan_copies: 3}
   - {radio.jitter: {model: exponential, mean: 0.02}}
   - {events: [{t: 4.0, fail: 14}]}
   - {events: [{t: 4.0, fail: 6}]}
