@@ -9,7 +9,7 @@ import pytest
 
 from manet_sim import load_scenario, simulate
 from manet_sim.scenario.model import BurstLoss, Event, UniformDelay
-from tests.conftest import PAPER_4, ROOT
+from conftest import PAPER_4, ROOT
 
 
 def paper_4(**radio):

@@ -15,7 +15,7 @@ import sys
 import pytest
 
 from manet_sim import load_scenario, simulate
-from tests.conftest import ROOT
+from conftest import ROOT
 
 GOLDEN = ROOT / "tests" / "golden"
 PINS = GOLDEN / "fingerprints.json"

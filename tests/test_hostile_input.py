@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from manet_sim import ScenarioError, load_scenario
 from manet_sim.cli import main
-from tests.conftest import PAPER_4, ROOT
+from conftest import PAPER_4, ROOT
 
 PAPER_TEXT = PAPER_4.read_bytes()
 LINE = r"(:\d+:\d+)?: \S.*: \S.*"

@@ -17,7 +17,7 @@ from manet_sim import load_scenario
 from manet_sim import sweep as sw
 from manet_sim.scenario import ScenarioError
 from manet_sim.scenario.sweep_file import derive_seed, load_sweep, run_id
-from tests.conftest import PAPER_4, ROOT
+from conftest import PAPER_4, ROOT
 
 SPEC_EXAMPLE = """\
 base: paper-4-robots.yaml          # relative to the sweep file
