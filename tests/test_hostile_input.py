@@ -106,8 +106,10 @@ def test_any_value_at_a_fault_key_is_accepted_or_refused_naming_it(path, value):
     try:
         load_scenario(doc)
     except ScenarioError as exc:
-        named = ".".join(str(p) for p in path if not isinstance(p, int))
-        assert any(p.key.replace("[0]", "").startswith(named.split(".")[0])
+        top = path[0]
+        # a robot's id also decides whether the leader names a robot
+        allowed = (top, "leader") if top == "robots" else (top,)
+        assert any(p.key.split(".")[0].split("[")[0] in allowed
                    for p in exc.problems), exc.problems
 
 
