@@ -82,9 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp = sub.add_parser("compare", help="run several algorithms on one scenario, side by side")
     cmp.add_argument("file", metavar="FILE", help="scenario YAML file")
-    cmp.add_argument("--algorithms", type=_algorithms,
-                     default=("collision-only", "fixed-topology", "adaptive"),
-                     help="comma-separated list (default: collision-only,fixed-topology,adaptive)")
+    cmp.add_argument("--algorithms", nargs="+", metavar="NAME",
+                     default=["collision-only,fixed-topology,adaptive"],
+                     help="algorithms to run, separated by spaces or commas "
+                          "(default: collision-only fixed-topology adaptive)")
     _common(cmp, out="also write each run's files into DIR/ALGORITHM/",
             json_help="print {scenario, seed, runs: [summary, ...]} as JSON")
     cmp.add_argument("--no-plots", action="store_true", help="with --out: skip the figures")
@@ -188,13 +189,17 @@ def _compare(args) -> int:
     from .pipeline import simulate
     from .report import comparison_table, write_run
 
+    try:
+        algorithms = _algorithms(",".join(args.algorithms))
+    except argparse.ArgumentTypeError as exc:
+        raise UsageError(f"manet-sim compare: --algorithms: {exc}") from None
     scenario = load_scenario(args.file)
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
     if args.out:
         _prepare_out(args.out, args.force)
     runs = []
-    for algorithm in args.algorithms:
+    for algorithm in algorithms:
         result = simulate(dataclasses.replace(scenario, algorithm=algorithm))
         if args.out:
             write_run(result, args.out / algorithm)

@@ -146,9 +146,12 @@ def test_compare_prints_one_row_per_algorithm_and_json(tmp_path, capsys):
     assert all(SUMMARY_KEYS <= set(r) for r in doc["runs"])
     assert (tmp_path / "c" / "adaptive" / "rounds.csv").is_file()
     assert json.loads((tmp_path / "c" / "direct" / "summary.json").read_text()) == doc["runs"][0]
-    with pytest.raises(SystemExit) as info:
-        main(["compare", str(PAPER_4), "--algorithms", "adaptive,warp"])
-    assert info.value.code == 2
+    assert main(["compare", str(PAPER_4), "--algorithms", "adaptive,warp"]) == 2
+    assert "warp" in capsys.readouterr().err
+    code, stdout, _ = run(["compare", str(PAPER_4), "--algorithms", "direct", "collision-only",
+                           "--json"], capsys)
+    assert code == 0
+    assert [r["algorithm"] for r in json.loads(stdout)["runs"]] == ["direct", "collision-only"]
 
 
 def test_the_mission_animation_is_a_gif_with_frames(tmp_path):
