@@ -134,17 +134,13 @@ def _default_out(name: str, algorithm: str, seed: int) -> Path:
 
 def _prepare_out(out: Path, force: bool) -> None:
     """Make sure ``out`` can take a run's files without losing anything."""
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: --out: exists and is not a folder")
+    from .report import make_folder
     if out.is_dir() and any(out.iterdir()) and not force:
         raise UsageError(f"{out}: --out: folder already holds files; "
                          "choose another --out or pass --force to overwrite")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"{out}: --out: cannot create folder ({exc.strerror or exc})") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise UsageError(f"{out}: --out: folder is not writable")
+    problem = make_folder(out)
+    if problem:
+        raise UsageError(problem)
 
 
 def _figures(result, out: Path) -> None:
@@ -238,13 +234,13 @@ def _sweep(args) -> int:
     results = sw.Results(out, spec)
     try:
         results.open()
-    except sw.SweepFolderError as exc:
+    except sw.SweepSetupError as exc:
         raise UsageError(str(exc)) from None
     todo = [r for r in spec.runs if r.run_id not in results.records]
     try:
         pool = (sw.dask_pool(args.scheduler, args.workers) if args.scheduler
                 else sw.local_pool(args.workers))
-    except sw.SweepFolderError as exc:
+    except sw.SweepSetupError as exc:
         raise UsageError(str(exc)) from None
     print(f"sweep {spec.name}: {len(spec.runs)} runs, {len(spec.runs) - len(todo)} already in "
           f"{out}; running {len(todo)} on {pool.kind}", file=sys.stderr)

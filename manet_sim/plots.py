@@ -214,6 +214,12 @@ SWEEP_PANELS = (("travel_time_s", "travel time (s)", 1.0),
                 ("min_distance_m", "min distance (m)", 1.0))
 
 
+def _algorithm(record: dict) -> str:
+    """A sweep record's algorithm (from its summary, or its overrides after an error)."""
+    return ((record.get("summary") or {}).get("algorithm")
+            or record.get("params", {}).get("algorithm", "?"))
+
+
 def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]:
     """One figure per swept parameter (besides ``algorithm``) with two or more
     values: each metric against it, one line per algorithm, mean and 95 %
@@ -224,8 +230,7 @@ def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]
     plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    algorithms = sorted({(r.get("summary") or {}).get("algorithm") or
-                         r.get("params", {}).get("algorithm", "?") for r in records})
+    algorithms = sorted({_algorithm(r) for r in records})
     for key in keys:
         if key == "algorithm":
             continue
@@ -242,9 +247,8 @@ def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]
             for n, (algorithm, color) in enumerate(zip(algorithms, _colors(len(algorithms)))):
                 mean, err, at = [], [], []
                 for x, v in zip(xs, values):
-                    group = [r for r in records if r.get("params", {}).get(key) == v and
-                             ((r.get("summary") or {}).get("algorithm") or
-                              r.get("params", {}).get("algorithm", "?")) == algorithm]
+                    group = [r for r in records if r.get("params", {}).get(key) == v
+                             and _algorithm(r) == algorithm]
                     st = stats(metric_values(group, metric))
                     if st["mean"] is not None:
                         at.append(x)

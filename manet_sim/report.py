@@ -33,6 +33,20 @@ def atomic_write(path: Path, text: str) -> None:
         raise
 
 
+def make_folder(out: Path) -> str | None:
+    """Create ``out`` if needed; None when it can take files, else why not
+    (one line, naming --out)."""
+    if out.exists() and not out.is_dir():
+        return f"{out}: --out: exists and is not a folder"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"{out}: --out: cannot create folder ({exc.strerror or exc})"
+    if not os.access(out, os.W_OK | os.X_OK):
+        return f"{out}: --out: folder is not writable"
+    return None
+
+
 def summary_json(summary: dict) -> str:
     return json.dumps(summary, indent=2, allow_nan=False) + "\n"
 

@@ -51,8 +51,8 @@ METRICS = ("feasible", "travel_time_s", "travel_time_survivors_s", "comm_failure
 RUN_COLUMNS = ("run_id", "replicate", "seed", "status", "error", "wall_s")
 
 
-class SweepFolderError(Exception):
-    """The output folder cannot take this sweep (one line, exit status 2)."""
+class SweepSetupError(Exception):
+    """The sweep cannot start: its folder or its executor (one line, exit 2)."""
 
 
 # --- the task, run in a worker -------------------------------------------------
@@ -118,9 +118,7 @@ class Pool:
     closers: tuple = ()
 
     def close(self, *, abort: bool = False) -> None:
-        if abort:
-            for f in _pending_futures(self.executor):
-                f.cancel()
+        if abort:  # execute() has cancelled what had not started; stop what runs
             processes = getattr(self.executor, "_processes", None) or {}
             for p in list(processes.values()):
                 p.terminate()
@@ -130,10 +128,6 @@ class Pool:
             self.executor.shutdown(wait=not abort)
         for close in self.closers:
             close()
-
-
-def _pending_futures(executor) -> list:
-    return list(getattr(executor, "_futures", ()) or ())
 
 
 def local_pool(workers: int) -> Pool:
@@ -153,7 +147,7 @@ def dask_pool(scheduler: str, workers: int) -> Pool:
     try:
         from distributed import Client, LocalCluster
     except ImportError:
-        raise SweepFolderError("--scheduler needs Dask: pip install 'manet-sim[dask]'") from None
+        raise SweepSetupError("--scheduler needs Dask: pip install 'manet-sim[dask]'") from None
     closers = []
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -165,7 +159,7 @@ def dask_pool(scheduler: str, workers: int) -> Pool:
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
-            raise SweepFolderError(f"--scheduler: cannot reach {scheduler} ({exc})") from None
+            raise SweepSetupError(f"--scheduler: cannot reach {scheduler} ({exc})") from None
         closers = [client.close]
         kind = f"the Dask cluster at {scheduler}"
     return Pool(client.get_executor(pure=False), kind, tuple(closers))
@@ -213,15 +207,10 @@ class Results:
 
     def open(self) -> None:
         """Create the folder or take up the sweep found there."""
-        if self.out.exists() and not self.out.is_dir():
-            raise SweepFolderError(f"{self.out}: --out: exists and is not a folder")
-        try:
-            self.out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise SweepFolderError(f"{self.out}: --out: cannot create folder "
-                                   f"({exc.strerror or exc})") from None
-        if not os.access(self.out, os.W_OK | os.X_OK):
-            raise SweepFolderError(f"{self.out}: --out: folder is not writable")
+        from .report import atomic_write, make_folder
+        problem = make_folder(self.out)
+        if problem:
+            raise SweepSetupError(problem)
         manifest = self.out / MANIFEST
         mine = {"sweep": self.sweep.name, "base": self.sweep.base,
                 "sweep_seed": self.sweep.sweep_seed, "base_digest": self.sweep.base_digest}
@@ -232,14 +221,13 @@ class Results:
                 found = None
             if not isinstance(found, dict) or found.get("base_digest") != mine["base_digest"] \
                     or found.get("sweep_seed") != mine["sweep_seed"]:
-                raise SweepFolderError(
+                raise SweepSetupError(
                     f"{self.out}: --out: holds results of another sweep (or of this one before "
                     "its base scenario or seed changed); choose another --out")
         elif any(p.name not in (RESULTS_JSONL, RESULTS_CSV) for p in self.out.iterdir()):
-            raise SweepFolderError(f"{self.out}: --out: folder holds files that are not "
+            raise SweepSetupError(f"{self.out}: --out: folder holds files that are not "
                                    "a sweep's; choose another --out")
         mine["keys"] = self.keys
-        from .report import atomic_write
         atomic_write(manifest, json.dumps(mine, indent=2) + "\n")
         self._read_done()
         atomic_write(self.csv, "".join(self._csv_line(r) for r in [None, *self.records.values()]))
@@ -248,20 +236,15 @@ class Results:
         if not self.jsonl.exists():
             return
         raw = self.jsonl.read_bytes()
-        whole = raw[: raw.rfind(b"\n") + 1]
-        if len(whole) != len(raw):  # a torn last line: only a machine failure leaves one
+        whole = raw.rfind(b"\n") + 1
+        if whole != len(raw):  # a torn last line: only a machine failure leaves one
             with open(self.jsonl, "r+b") as fh:
-                fh.truncate(len(whole))
-        for line in whole.decode("utf-8", errors="replace").splitlines():
-            try:
-                record = json.loads(line)
-            except ValueError:
-                continue
-            if isinstance(record, dict) and isinstance(record.get("run_id"), str):
-                self.records[record["run_id"]] = record
-                for k in record.get("params", {}):
-                    if k not in self.keys:
-                        self.keys.append(k)
+                fh.truncate(whole)
+        for record in read_records(self.out):
+            self.records[record["run_id"]] = record
+            for k in record.get("params", {}):
+                if k not in self.keys:
+                    self.keys.append(k)
 
     def _csv_line(self, record: dict | None) -> str:
         if record is None:
@@ -436,13 +419,13 @@ def summary_table(rows: list[dict], keys: list[str]) -> str:
 
 def read_records(out: Path) -> list[dict]:
     """The whole records of a results folder (a torn last line is skipped)."""
-    path = out / RESULTS_JSONL
     records = []
-    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+    text = (out / RESULTS_JSONL).read_text(encoding="utf-8", errors="replace")
+    for line in text.splitlines():
         try:
             record = json.loads(line)
         except ValueError:
             continue
-        if isinstance(record, dict) and "run_id" in record:
+        if isinstance(record, dict) and isinstance(record.get("run_id"), str):
             records.append(record)
     return records

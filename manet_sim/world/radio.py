@@ -67,15 +67,14 @@ def delay_sampler(model: DelayModel, rng: np.random.Generator
 def jitter_sampler(model: JitterModel, rng: np.random.Generator
                    ) -> Callable[[int], np.ndarray] | None:
     """A function (number of receivers) -> their extra delays; None for none."""
-    if isinstance(model, NoJitter) or getattr(model, "max", None) == 0 \
-            or getattr(model, "mean", None) == 0:
+    if isinstance(model, NoJitter):
         return None
     if isinstance(model, UniformJitter):
         high = float(model.max)
-        return lambda n: rng.uniform(0.0, high, n)
+        return (lambda n: rng.uniform(0.0, high, n)) if high > 0 else None
     if isinstance(model, ExponentialJitter):
         mean = float(model.mean)
-        return lambda n: rng.exponential(mean, n)
+        return (lambda n: rng.exponential(mean, n)) if mean > 0 else None
     raise TypeError(f"unknown jitter model {model!r}")
 
 
