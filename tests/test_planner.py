@@ -43,14 +43,14 @@ def test_initial_points_match_the_state_and_weights_match_the_curve():
 # --- the problem P_n ------------------------------------------------------------------
 
 
-def receding(goal, steps, avoid=(), near=(), start=(0.0, 0.0), Tc=0.5):
+def receding(goal, steps, avoid=(), near=(), start=(0.0, 0.0), Tc=0.5, courtesy=()):
     """Run the pure planner alone in a receding-horizon loop; return the
     executed pieces and the solutions."""
     t, (p, v, a) = 0.0, (np.asarray(start, float), np.zeros(2), np.zeros(2))
     warm, pieces, sols = None, [], []
     for _ in range(steps):
         sol = solve(Problem(t, p, v, a, np.asarray(goal, float), 2.0, 4, 1.0, 1.0,
-                            avoid=avoid, stay_near=near), warm)
+                            avoid=avoid, stay_near=near, courtesy=courtesy), warm)
         assert sol.ok, sol.message
         sols.append(sol)
         pieces.append((t, t + Tc, sol.trajectory))
@@ -78,6 +78,21 @@ def test_a_robot_crossing_a_higher_priority_path_keeps_its_distance():
                                  axis=1).min() for t0, t1, tr in pieces)
     assert closest >= 0.3
     assert np.linalg.norm(pieces[-1][2].state(pieces[-1][1])[0] - [8.0, 0.0]) < 0.05
+
+
+def test_courtesy_keeps_a_berth_from_a_lower_priority_robot_it_may_ignore():
+    # a lower-priority robot stands 0.45 m off the straight line; it is no
+    # constraint, but the courtesy term (0.3 m beyond contact) steers clear
+    bystander = resting((3.0, 0.45), 0.0)
+
+    def closest(**kw):
+        pieces, _ = receding((6.0, 0.0), 22, **kw)
+        assert np.linalg.norm(pieces[-1][2].state(pieces[-1][1])[0] - [6.0, 0.0]) < 0.05
+        return min(np.linalg.norm(dense(tr, t0, t1)[0] - [3.0, 0.45], axis=1).min()
+                   for t0, t1, tr in pieces)
+
+    plain, kind = closest(), closest(courtesy=((bystander, 0.3),))
+    assert plain < 0.46 and kind > plain + 0.05
 
 
 def test_a_robot_tied_to_a_moving_access_robot_stays_in_range():

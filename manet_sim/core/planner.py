@@ -22,7 +22,15 @@ the paper's |p(t0 + Tp) - goal|^2 plus two small terms:
   the goal; without this term a robot that meets a higher-priority one on
   a converging course tends to run alongside it on the wrong side (the
   cheapest end point within the horizon) instead of passing behind it, and
-  in scenario 1 robot 2 arrives 0.8 s late.
+  in scenario 1 robot 2 arrives 0.8 s late;
+* a courtesy term (``courtesy``, ``courtesy_cost`` = weight, zone): for each
+  sensed robot ranked after this one, the mean squared intrusion into
+  R_n + R_i + zone around its prediction. Algorithm 3 lets a robot ignore
+  the robots ranked after it, and with bounded acceleration a lower-priority
+  robot cannot always get out of the way: in the 16-robot crossings a robot
+  drove into one arriving at its own goal (0.10 m apart). The term keeps a
+  berth where it is cheap and never forbids a path; weight 0 restores the
+  paper's pure Algorithm 3.
 
 Constraints, all inequalities:
 
@@ -90,6 +98,7 @@ class Problem:
     max_accel: float
     avoid: tuple = ()       # ((Trajectory, minimum distance), ...)
     stay_near: tuple = ()   # ((Trajectory, maximum distance), ...)
+    courtesy: tuple = ()    # ((Trajectory, minimum distance), ...): kept clear of softly
     samples: int = 8        # per segment
     check: int = 4          # the dense check is this many times finer
     margins: Margins = field(default_factory=Margins)
@@ -100,6 +109,7 @@ class Problem:
     tolerance: float = 1e-4
     max_iterations: int = 60
     lookahead: tuple = (2.0, 100.0, 0.3)  # (seconds, weight, zone m): see the module doc
+    courtesy_cost: tuple = (10.0, 0.3)  # (weight, zone m): see the module doc
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,6 +158,7 @@ class _Compiled:
         times = pb.t0 + w.tau
         self.avoid = [(traj.sample(times)[0], d) for traj, d in pb.avoid]
         self.near = [(traj.sample(times)[0], d) for traj, d in pb.stay_near]
+        self.courtesy = [(traj.sample(times)[0], d) for traj, d in pb.courtesy]
         t_end = pb.t0 + pb.horizon
         self.avoid_end = []
         for traj, d in pb.avoid:
@@ -211,6 +222,13 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
         elif live.any():
             near.append((live, q[live], bound ** 2))
     w_soft = RELAXED_WEIGHT / len(later)
+    w_kind, kind_zone = pb.courtesy_cost
+    w_kind /= len(later)
+    kind = []  # (q, distance) at the samples where it could be reached
+    for q, d in c.courtesy:
+        q = q[later]
+        if (np.linalg.norm(q - start, axis=1) - reach < d + kind_zone).any():
+            kind.append((q, d + kind_zone))
     wa_b, wv_l, wp_l = c.wa[c.brk], c.wv[later], c.wp[later]
     # SLSQP behaves best when the cost is of the order of the constraints
     reach = pb.max_speed * pb.horizon
@@ -237,6 +255,12 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
             excess = np.maximum(dist - bound, 0.0)
             f += w_soft * (excess * excess).sum()
             g += wp_lT @ (diff * (2 * w_soft * excess / np.maximum(dist, 1e-12))[:, None])
+        for q, bound in kind:
+            diff = p[later] - q
+            dist = np.sqrt((diff * diff).sum(1))
+            intrusion = np.maximum(bound - dist, 0.0)
+            f += w_kind * (intrusion * intrusion).sum()
+            g -= wp_lT @ (diff * (2 * w_kind * intrusion / np.maximum(dist, 1e-12))[:, None])
         f_ahead, g_ahead = look_ahead(p[-1])
         return (f + f_ahead) * scale, (g + wp_T * g_ahead).ravel() * scale
 

@@ -46,6 +46,10 @@ coming stops safely; its prediction (what it broadcasts) includes that
 segment. A sensed robot seen more than OFF_PLAN from its latest plan (one
 that crashed and is braking, before its beacons have gone stale) is
 predicted to brake from its sensed position and velocity instead.
+
+Robots ranked after this one (and not in distress) are not constraints, but
+the cost keeps a soft berth from their predictions (``planner.courtesy_weight``
+and ``courtesy_zone``; see ``core.planner``).
 """
 
 from __future__ import annotations
@@ -251,6 +255,14 @@ class RoundPlanner:
             q = self._prediction(j, positions[j])
             if q is not None:
                 avoid.append((q, params.radius + self.team[j].spec.params.radius))
+        courtesy = []  # robots ranked after this one: a soft clearance (module doc)
+        courtesy_cost = (self.cfg.courtesy_weight, self.cfg.courtesy_zone)
+        for j in ranks if courtesy_cost[0] > 0 else ():
+            if j in col or j in distressed:
+                continue
+            q = self._prediction(j, positions[j])
+            if q is not None:
+                courtesy.append((q, params.radius + self.team[j].spec.params.radius))
         near_options, near_robots = [], []  # one communication constraint per option
         for j in com + [m for m in self._relays() if m not in com]:
             q = self._prediction(j, positions[j] if j in ranks or j in obstacles else None)
@@ -271,7 +283,8 @@ class RoundPlanner:
         from_rest = self.own is None and not np.any(v) and not np.any(a)
         found = [solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
                                self.cfg.knots, params.max_speed, params.max_accel,
-                               avoid=tuple(avoid), stay_near=near, free_acceleration=from_rest),
+                               avoid=tuple(avoid), stay_near=near, courtesy=tuple(courtesy),
+                               courtesy_cost=courtesy_cost, free_acceleration=from_rest),
                        warm=self.own)
                  for near in near_options]
         best = min(range(len(found)), key=lambda i: (not found[i].ok, found[i].cost))
@@ -285,7 +298,9 @@ class RoundPlanner:
             relaxed = solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
                                     self.cfg.knots, params.max_speed, params.max_accel,
                                     avoid=tuple(avoid), stay_near=near_options[0],
-                                    free_acceleration=from_rest, soft_near=True), warm=self.own)
+                                    courtesy=tuple(courtesy), courtesy_cost=courtesy_cost,
+                                    free_acceleration=from_rest,
+                                    soft_near=True), warm=self.own)
             found.append(relaxed)
             if relaxed.ok:
                 sol, status = relaxed, "relaxed"
