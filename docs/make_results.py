@@ -2,17 +2,25 @@
 
     python docs/make_results.py                 # every paper scenario shipped
     python docs/make_results.py --out /tmp/r --scenarios paper-4-robots --algorithms direct,adaptive
+    python docs/make_results.py --spread none    # skip the 16-robot spacing study
 
 Each scenario runs under each algorithm; the page gets one table per
 scenario (feasibility, travel time, communication failure as in the paper,
 then our own columns), the paper's figures for that row, and a sentence for
 every difference from the paper. Figures go to OUT/figures/SCENARIO/ALGORITHM/.
+
+With the 16-robot scenario in the set, the page also shows how its two
+headline numbers (adaptive / collision-only travel time, collision-only
+comm failure) move when the column's spacing changes (``--spread``: the
+spacings, m; the shipped file uses 1.7) and when the leader sits mid-column
+instead of at an end. Those runs use two processes.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import manet_sim
@@ -55,7 +63,7 @@ def differences(name: str, s: dict) -> list[str]:
         out.append(f"{s['algorithm']}: the paper finds it {'feasible' if feasible else 'infeasible'},"
                    f" we do not ({s['collisions']} collisions, "
                    f"{sum(r['arrival_s'] is None for r in s['robots'])} robots not arrived).")
-    why = CAVEATS.get(name)
+    why = "The layout is ours (see above)." if name in CAVEATS else None
     if travel is not None and s["travel_time_s"] is not None:
         gap = s["travel_time_s"] - travel
         if abs(gap) > 0.05:
@@ -90,7 +98,70 @@ def run_scenario(name: str, algorithms, out: Path) -> tuple[list[dict], list[str
     return summaries, figures
 
 
-def page(results: dict) -> str:
+SHIPPED_SPACING = 1.7  # m, between neighbours in scenarios/paper-16-robots.yaml
+SPREAD = (1.55, 1.6, 1.65, 1.7, 1.75)
+MIDDLE_LEADER = 8  # the alternative leader in the spread study: mid-column
+
+
+def spaced_run(job: tuple[float, object, str]) -> dict:
+    """The 16-robot scenario with its y coordinates scaled to another spacing
+    and, optionally, another leader."""
+    spacing, leader, algorithm = job
+    base = manet_sim.load_scenario(_path("paper-16-robots"))
+    k = spacing / SHIPPED_SPACING
+    robots = tuple(dataclasses.replace(r, start=(r.start[0], r.start[1] * k),
+                                       goal=(r.goal[0], r.goal[1] * k)) for r in base.robots)
+    s = manet_sim.simulate(dataclasses.replace(base, robots=robots, leader=leader,
+                                               algorithm=algorithm)).summary
+    return {"spacing": spacing, "leader": leader, "algorithm": algorithm,
+            "travel": s["travel_time_s"], "comm": s["comm_failure_pct"],
+            "feasible": s["feasible"], "min_distance": s["min_distance_m"]}
+
+
+def spread(spacings) -> list[str]:
+    shipped = manet_sim.load_scenario(_path("paper-16-robots")).leader
+    leaders = (shipped, MIDDLE_LEADER)
+    jobs = [(x, lead, a) for lead in leaders for x in spacings
+            for a in ("collision-only", "adaptive")]
+    with ProcessPoolExecutor(2) as pool:
+        runs = {(r["spacing"], r["leader"], r["algorithm"]): r for r in pool.map(spaced_run, jobs)}
+    lines = ["## How much the 16-robot numbers depend on the layout", "",
+             "The same scenario with the column's spacing scaled (start and goal y "
+             f"coordinates alike), with the shipped leader (robot {shipped}, an end of the "
+             f"column) and with robot {MIDDLE_LEADER} (mid-column) as leader; everything "
+             "else as shipped.", "",
+             "| spacing | leader | collision-only | comm failure | adaptive | comm failure | ratio |",
+             "|---|---|---|---|---|---|---|"]
+
+    def cell(r):
+        return _num(r["travel"], " s") + ("" if r["feasible"] else
+                                          f" (infeasible, {r['min_distance']:.2f} m apart)")
+    summary = []
+    for lead in leaders:
+        ratios, infeasible = [], 0
+        for x in spacings:
+            a1, a3 = runs[(x, lead, "collision-only")], runs[(x, lead, "adaptive")]
+            ratio = a3["travel"] / a1["travel"] if a1["travel"] and a3["travel"] else None
+            ratios += [] if ratio is None else [ratio]
+            infeasible += not a3["feasible"]
+            shipped_row = x == SHIPPED_SPACING and lead == shipped
+            lines.append(f"| {x:g} m{' (shipped)' if shipped_row else ''} | {lead} | {cell(a1)} | "
+                         f"{_num(a1['comm'], ' %', 1)} | {cell(a3)} | "
+                         f"{_num(a3['comm'], ' %', 1)} | {_num(ratio, '', 3)} |")
+        if ratios:
+            summary.append(f"with robot {lead} as leader the ratio lies between "
+                           f"{min(ratios):.2f} and {max(ratios):.2f}"
+                           + (f" and adaptive is infeasible at {infeasible} of {len(spacings)} "
+                              f"spacings" if infeasible else ""))
+    if summary:
+        lines += ["", "Adaptive over collision-only travel time (paper: 1.08): "
+                  + "; ".join(summary) + ". Small changes of the layout change which robots "
+                  "must wait for their relays, so one layout's ratio is a sample, not a "
+                  "constant."]
+    return lines + [""]
+
+
+def page(results: dict, extra: list[str] = ()) -> str:
     lines = [
         "# Results: the paper's comparison, rerun",
         "",
@@ -127,6 +198,7 @@ def page(results: dict) -> str:
         for algorithm, fig in figures:
             lines.append(f"![{name} {algorithm}]({fig})")
         lines.append("")
+    lines += list(extra)
     missing = [name for name in PAPER if name not in results]
     if missing:
         lines += ["## Not run", ""] + [f"- {name}: {'no scenario file yet' if not _path(name).exists() else 'not asked for'}"
@@ -139,12 +211,17 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "docs")
     parser.add_argument("--scenarios", default=",".join(n for n in PAPER if _path(n).exists()))
     parser.add_argument("--algorithms", default=",".join(ALGORITHMS))
+    parser.add_argument("--spread", default=",".join(map(str, SPREAD)),
+                        help="spacings (m) for the 16-robot layout study, or 'none'")
     args = parser.parse_args(argv)
     algorithms = [a for a in args.algorithms.split(",") if a]
     results = {name: run_scenario(name, algorithms, args.out)
                for name in args.scenarios.split(",") if name}
+    extra = []
+    if "paper-16-robots" in results and args.spread != "none":
+        extra = spread([float(x) for x in args.spread.split(",") if x])
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.md").write_text(page(results), encoding="utf-8")
+    (args.out / "results.md").write_text(page(results, extra), encoding="utf-8")
     print(f"wrote {args.out / 'results.md'}")
 
 

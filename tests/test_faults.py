@@ -48,10 +48,7 @@ def test_a_crashed_robot_stays_put_and_the_others_get_past_it():
 
 
 def test_a_failed_leader_is_replaced_and_the_team_goes_on_safely():
-    # At 2.5 s, before robots 1 and 2 cross. A crash while they cross (3.0 to
-    # 4.0 s) can end in a collision: robot 2 passes just behind the leader,
-    # and the leader's braking stops it in robot 2's path (README, Faults).
-    scenario = dataclasses.replace(load_scenario(PAPER_4), events=(Event(2.5, "fail", 1),))
+    scenario = dataclasses.replace(load_scenario(PAPER_4), events=(Event(3.0, "fail", 1),))
     result = simulate(scenario)
     s, trace = result.summary, result.trace
     assert s["robots_failed"] == [1] and s["collisions"] == 0

@@ -241,9 +241,29 @@ def test_sixteen_robots_adaptive_stays_connected_collision_only_does_not(sixteen
     a3, a1, a2 = sixteen["adaptive"], sixteen["collision-only"], sixteen["fixed-topology"]
     assert a3["feasible"] and a3["comm_failure_pct"] == 0.0 and a3["collisions"] == 0
     # no robot waits for an access robot that waits for it (announced layers
-    # lag): 68 stale rounds before that rule, 7 (one round) now
+    # lag): 68 stale rounds before that rule (leader mid-column), none now
     assert a3["solver"]["stale_rounds"] <= 10
-    # issue target 1.15, measured 1.19: see the README's notes on this scenario
-    assert a3["travel_time_s"] <= 1.2 * a1["travel_time_s"]
+    # measured 1.125 (paper 1.08); docs/results.md shows how it moves with the layout
+    assert a3["travel_time_s"] <= 1.15 * a1["travel_time_s"]
     assert a1["comm_failure_pct"] >= 40.0
     assert not a2["feasible"] and a2["travel_time_s"] is None
+
+
+def test_the_courtesy_option_bends_the_leaders_path_and_keeps_scenario_1_safe():
+    # robot 1, the leader, ranks first and by Algorithm 3 ignores everyone;
+    # with courtesy it gives way a little to robot 2, which it crosses
+    base = manet_sim.load_scenario(PAPER_4)
+
+    def leader_offset(weight):
+        planner = dataclasses.replace(base.planner, courtesy_weight=weight)
+        result = manet_sim.simulate(dataclasses.replace(base, planner=planner))
+        pos = result.trace.pos[:, result.trace.ids.index(1)]
+        start, goal = np.array([0.0, 0.0]), np.array([8.0, 2.0])
+        line = (goal - start) / np.linalg.norm(goal - start)
+        rel = pos - start
+        return np.abs(rel[:, 0] * line[1] - rel[:, 1] * line[0]).max(), result.summary
+
+    plain, _ = leader_offset(0.0)
+    kind, summary = leader_offset(10.0)
+    assert plain < 0.005 and kind > 0.015  # m off its straight line: about 0 and 0.023
+    assert summary["feasible"] and summary["collisions"] == 0

@@ -23,14 +23,14 @@ the paper's |p(t0 + Tp) - goal|^2 plus two small terms:
   a converging course tends to run alongside it on the wrong side (the
   cheapest end point within the horizon) instead of passing behind it, and
   in scenario 1 robot 2 arrives 0.8 s late;
-* a courtesy term (``courtesy``, ``courtesy_cost`` = weight, zone): for each
-  sensed robot ranked after this one, the mean squared intrusion into
-  R_n + R_i + zone around its prediction. Algorithm 3 lets a robot ignore
-  the robots ranked after it, and with bounded acceleration a lower-priority
-  robot cannot always get out of the way: in the 16-robot crossings a robot
-  drove into one arriving at its own goal (0.10 m apart). The term keeps a
-  berth where it is cheap and never forbids a path; weight 0 restores the
-  paper's pure Algorithm 3.
+* an optional courtesy term (``courtesy``, ``courtesy_cost`` = weight,
+  zone; the scenario key ``planner.courtesy_weight`` is 0, off, by
+  default): for each sensed robot ranked after this one, the mean squared
+  intrusion into R_n + R_i + zone around its prediction. Algorithm 3 lets
+  a robot ignore the robots ranked after it, and with bounded acceleration
+  a lower-priority robot cannot always get out of the way; the term keeps a
+  berth where it is cheap and never forbids a path. It makes crossings
+  tighter, though, and crashes during them collide more often (README).
 
 Constraints, all inequalities:
 

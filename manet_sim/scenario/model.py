@@ -235,7 +235,7 @@ class PlannerConfig:
     copy_gap: float = key("s; time between the copies of a PLAN", 0.01, check=positive)
     courtesy_weight: float = key(
         "weight of the soft clearance a robot keeps from sensed robots ranked after it "
-        "(0: none, the paper's Algorithm 3)", 10.0, check=non_negative)
+        "(0: none, the paper's Algorithm 3)", 0.0, check=non_negative)
     courtesy_zone: float = key("m beyond R_i + R_j over which that clearance is kept", 0.3,
                                check=positive)
 

@@ -47,9 +47,9 @@ segment. A sensed robot seen more than OFF_PLAN from its latest plan (one
 that crashed and is braking, before its beacons have gone stale) is
 predicted to brake from its sensed position and velocity instead.
 
-Robots ranked after this one (and not in distress) are not constraints, but
-the cost keeps a soft berth from their predictions (``planner.courtesy_weight``
-and ``courtesy_zone``; see ``core.planner``).
+Robots ranked after this one (and not in distress) are not constraints; with
+``planner.courtesy_weight`` above 0 the cost keeps a soft berth from their
+predictions (see ``core.planner``).
 """
 
 from __future__ import annotations

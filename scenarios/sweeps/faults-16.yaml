@@ -19,4 +19,4 @@ cases:
   - {radio.jitter: {model: exponential, mean: 0.02}}
   - {events: [{t: 4.0, fail: 14}]}
   - {events: [{t: 4.0, fail: 6}]}
-  - {events: [{t: 4.0, fail: 8}]}
+  - {events: [{t: 4.0, fail: 1}]}
