@@ -16,7 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-import manet_sim  # noqa: F401 - before numpy: one BLAS thread
+import manet_sim  # before numpy: one BLAS thread
 from manet_sim import sweep as sw
 from manet_sim.scenario.sweep_file import load_sweep
 
@@ -103,11 +103,8 @@ def main() -> None:
         print("$", " ".join(cmd[2:]), flush=True)
         subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
         spec = load_sweep(str(ROOT / "scenarios" / "sweeps" / f"{name}.yaml"))
-        order = {r.run_id: i for i, r in enumerate(spec.runs)}
-        records = sorted((r for r in sw.read_records(out) if r["run_id"] in order),
-                         key=lambda r: order[r["run_id"]])
-        base = manet_sim.load_scenario(ROOT / "scenarios" / ("paper-4-robots.yaml" if name ==
-                                                             "faults-4" else "paper-16-robots.yaml"))
+        records = sw.in_sweep_order(sw.read_records(out), spec)
+        base = manet_sim.load_scenario(spec.base)
         seeds = len({r["replicate"] for r in records})
         parts.append(f"**{SWEEPS[name]}**, `adaptive`, {seeds} seed{'s' if seeds > 1 else ''} "
                      f"per row (`scenarios/sweeps/{name}.yaml`):\n\n{HEAD}\n"

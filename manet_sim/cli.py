@@ -260,9 +260,7 @@ def _sweep(args) -> int:
               file=sys.stderr)
         return EXIT_INTERNAL
     bar.close()
-    order = {r.run_id: i for i, r in enumerate(spec.runs)}
-    records = sorted((r for r in results.records.values() if r["run_id"] in order),
-                     key=lambda r: order[r["run_id"]])
+    records = sw.in_sweep_order(results.records.values(), spec)
     keys = list(spec.keys)
     rows = sw.aggregate(records, keys)
     atomic_write(out / sw.SUMMARY_CSV, sw.summary_csv(rows, keys))

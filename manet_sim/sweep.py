@@ -429,3 +429,10 @@ def read_records(out: Path) -> list[dict]:
         if isinstance(record, dict) and isinstance(record.get("run_id"), str):
             records.append(record)
     return records
+
+
+def in_sweep_order(records, sweep: Sweep) -> list[dict]:
+    """The records of ``sweep``'s runs, in the order the sweep file lists them
+    (others, from an older version of the file, are left out)."""
+    order = {r.run_id: i for i, r in enumerate(sweep.runs)}
+    return sorted((r for r in records if r["run_id"] in order), key=lambda r: order[r["run_id"]])

@@ -249,20 +249,22 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
         el = p[later] - goal
         f = e @ e + wv_t * (vt @ vt) + wa_t * (at @ at) + wg * (el * el).sum()
         g = 2 * (wp_T * e + wv_T * vt + wa_T * at + wg * (wp_lT @ el))
-        for q, bound in soft:
-            diff = p[later] - q
-            dist = np.sqrt((diff * diff).sum(1))
-            excess = np.maximum(dist - bound, 0.0)
-            f += w_soft * (excess * excess).sum()
-            g += wp_lT @ (diff * (2 * w_soft * excess / np.maximum(dist, 1e-12))[:, None])
-        for q, bound in kind:
-            diff = p[later] - q
-            dist = np.sqrt((diff * diff).sum(1))
-            intrusion = np.maximum(bound - dist, 0.0)
-            f += w_kind * (intrusion * intrusion).sum()
-            g -= wp_lT @ (diff * (2 * w_kind * intrusion / np.maximum(dist, 1e-12))[:, None])
+        for terms, weight, side in ((soft, w_soft, 1.0), (kind, w_kind, -1.0)):
+            for q, bound in terms:
+                df, dg = hinge(p[later] - q, bound, weight, side)
+                f += df
+                g += dg
         f_ahead, g_ahead = look_ahead(p[-1])
         return (f + f_ahead) * scale, (g + wp_T * g_ahead).ravel() * scale
+
+    def hinge(diff, bound, weight, side):
+        """weight * sum of the squared excess of the distance over ``bound``
+        (``side`` 1: beyond it, the relaxed range; -1: within it, the
+        courtesy), and its gradient."""
+        dist = np.sqrt((diff * diff).sum(1))
+        excess = np.maximum(side * (dist - bound), 0.0)
+        grad = wp_lT @ (diff * (2 * weight * side * excess / np.maximum(dist, 1e-12))[:, None])
+        return weight * (excess * excess).sum(), grad
 
     def look_ahead(p_end):
         """The look-ahead cost-to-go: from p(T) head straight for the goal
@@ -284,8 +286,6 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
             grad_rel = (-2 * w_ahead * intrusion / np.maximum(dist, 1e-12))[:, None] * rel
             g = g + grad_rel.sum(0) + (u * (grad_rel * steps[:, None]).sum(0)) @ dhead
         return f, g
-
-        return f * scale, g.ravel() * scale
 
     def constraints(x):
         p, v, a = c.states(x)

@@ -281,11 +281,11 @@ class RoundPlanner:
         p, v, a = current.state(t_ready)
         # a robot setting off from rest may pick its first acceleration freely
         from_rest = self.own is None and not np.any(v) and not np.any(a)
-        found = [solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
-                               self.cfg.knots, params.max_speed, params.max_accel,
-                               avoid=tuple(avoid), stay_near=near, courtesy=tuple(courtesy),
-                               courtesy_cost=courtesy_cost, free_acceleration=from_rest),
-                       warm=self.own)
+        base = Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
+                       self.cfg.knots, params.max_speed, params.max_accel, avoid=tuple(avoid),
+                       stay_near=near_options[0], courtesy=tuple(courtesy),
+                       courtesy_cost=courtesy_cost, free_acceleration=from_rest)
+        found = [solve(dataclasses.replace(base, stay_near=near), warm=self.own)
                  for near in near_options]
         best = min(range(len(found)), key=lambda i: (not found[i].ok, found[i].cost))
         sol = found[best]  # the best feasible plan
@@ -295,12 +295,7 @@ class RoundPlanner:
         if not sol.ok and near_options[0]:
             # No plan keeps the robot in range: stay as close as the hard
             # constraints allow instead of drifting off on the old plan.
-            relaxed = solve(Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
-                                    self.cfg.knots, params.max_speed, params.max_accel,
-                                    avoid=tuple(avoid), stay_near=near_options[0],
-                                    courtesy=tuple(courtesy), courtesy_cost=courtesy_cost,
-                                    free_acceleration=from_rest,
-                                    soft_near=True), warm=self.own)
+            relaxed = solve(dataclasses.replace(base, soft_near=True), warm=self.own)
             found.append(relaxed)
             if relaxed.ok:
                 sol, status = relaxed, "relaxed"
@@ -312,9 +307,7 @@ class RoundPlanner:
             # least-violating plan just found or than braking at once.
             # Collisions weigh before range and limits: a plan that runs
             # into a neighbour is never preferred to one that loses range.
-            judge = Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
-                            self.cfg.knots, params.max_speed, params.max_accel,
-                            avoid=tuple(avoid), stay_near=near_options[0])
+            judge = base  # check() reads the constraints only, never the cost terms
             safety = dataclasses.replace(judge, stay_near=())
 
             def badness(traj):
