@@ -159,23 +159,37 @@ def _payload(value, h) -> None:
     h.update(b"|")
 
 
+def _hash_log(trace: Trace, payloads: bool) -> str:
+    h = hashlib.sha256()
+    for t, src, message, receivers, delays, lost in trace.messages.items():
+        h.update(struct.pack("<dq", t, src))
+        h.update(message.KIND.encode())
+        if payloads:
+            for f in dataclasses.fields(message):
+                _payload(getattr(message, f.name), h)
+        n = len(receivers)
+        h.update(np.asarray(receivers, dtype="<i8").tobytes())
+        h.update((t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes())
+        h.update(np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())
+    return h.hexdigest()
+
+
 def fingerprint(trace: Trace) -> str:
     """SHA-256 of the ordered message log: per broadcast its send time, kind,
     sender and payload fields (a plan's trajectory by its coefficients), and
     per receiver its id, delivery time and whether it was lost. Two runs with
     the same fingerprint exchanged the same messages at the same instants,
     so they moved the same way."""
-    h = hashlib.sha256()
-    for t, src, message, receivers, delays, lost in trace.messages.items():
-        h.update(struct.pack("<dq", t, src))
-        h.update(message.KIND.encode())
-        for f in dataclasses.fields(message):
-            _payload(getattr(message, f.name), h)
-        n = len(receivers)
-        h.update(np.asarray(receivers, dtype="<i8").tobytes())
-        h.update((t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes())
-        h.update(np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())
-    return h.hexdigest()
+    return _hash_log(trace, payloads=True)
+
+
+def event_fingerprint(trace: Trace) -> str:
+    """The same hash without the payloads. Send and delivery times, receivers
+    and losses come from clocks, delays and seeded draws, whose arithmetic
+    is exact, so this hash is the same under every BLAS kernel even for
+    planner runs, whose plans (and so ``fingerprint``) may differ in the
+    last bits between kernels."""
+    return _hash_log(trace, payloads=False)
 
 
 def summarize(trace: Trace, *, scenario: str, algorithm: str, seed: int) -> dict:

@@ -1,6 +1,11 @@
 """Fingerprints: the same scenario and seed give the same message log, in
 this process, in another process, and as pinned in tests/golden/.
 
+Only runs whose arithmetic is exact are pinned bit for bit here (`direct`
+motion over a faulty radio, routing through a leader failure). Planner runs
+differ in the last bits between BLAS kernels; tests/test_golden.py checks
+them within a tolerance.
+
 When a change is meant to alter what runs do, update the pins with
 ``MANET_SIM_UPDATE_GOLDEN=1 pytest tests/test_fingerprint.py`` and say in
 the commit why the runs changed.
@@ -19,11 +24,12 @@ from conftest import ROOT
 
 GOLDEN = ROOT / "tests" / "golden"
 PINS = GOLDEN / "fingerprints.json"
-SCENARIOS = sorted(p.stem for p in GOLDEN.glob("*.yaml"))
+SCENARIOS = ["leader-failure", "radio-faults"]  # exact arithmetic only
 
 
-def test_there_are_three_golden_scenarios():
-    assert SCENARIOS == ["leader-failure", "planner-pair", "radio-faults"]
+def test_every_golden_scenario_is_checked():
+    assert sorted(p.stem for p in GOLDEN.glob("*.yaml")) == ["leader-failure", "planner-pair",
+                                                              "radio-faults"]
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
