@@ -1,11 +1,12 @@
-"""Write the README's fault table from fresh runs.
+"""Write the fault table of docs/faults.md from fresh runs.
 
     python docs/make_faults.py [--workers 2] [--resume] [--only faults-4]
 
 Runs the sweeps scenarios/sweeps/faults-4.yaml (scenario 1, 3 seeds) and
 faults-16.yaml (the 16-robot scenario, 1 seed), both under `adaptive` with
 uniform 1–20 ms delays, into runs/faults/NAME (emptied first unless
---resume), and replaces the table between the README's fault-table markers.
+--resume), and replaces the table between the fault-table markers of
+docs/faults.md (not with --only: a partial table would replace the whole).
 """
 
 from __future__ import annotations
@@ -110,13 +111,13 @@ def main() -> None:
                      f"per row (`scenarios/sweeps/{name}.yaml`):\n\n{HEAD}\n"
                      + "\n".join(rows(records, base.leader)))
     table = "\n\n".join(parts)
-    readme = ROOT / "README.md"
-    text = readme.read_text()
+    page = ROOT / "docs" / "faults.md"
+    text = page.read_text(encoding="utf-8")
     if START in text and END in text and not args.only:
         head, rest = text.split(START, 1)
         _, tail = rest.split(END, 1)
-        readme.write_text(f"{head}{START}\n{table}\n{END}{tail}")
-        print("README.md: fault table updated")
+        page.write_text(f"{head}{START}\n{table}\n{END}{tail}", encoding="utf-8")
+        print("docs/faults.md: fault table updated")
     print(table)
 
 

@@ -9,6 +9,11 @@ scenario (feasibility, travel time, communication failure as in the paper,
 then our own columns), the paper's figures for that row, and a sentence for
 every difference from the paper. Figures go to OUT/figures/SCENARIO/ALGORITHM/.
 
+When it writes the repository's own page (the default --out, docs/) and
+scenario 1 is in the set, it also replaces the table between the README's
+results-table markers with the scenario-1 rows it computed, so the README
+and docs/results.md always show the same runs.
+
 With the 16-robot scenario in the set, the page also shows how its two
 headline numbers (adaptive / collision-only travel time, collision-only
 comm failure) move when the column's spacing changes (``--spread``: the
@@ -27,6 +32,8 @@ import manet_sim
 from manet_sim.plots import plot_layers, plot_trajectories
 
 ROOT = Path(__file__).resolve().parents[1]
+README_SCENARIO = "paper-4-robots"  # the one scenario the README's table shows
+START, END = "<!-- results-table:start -->", "<!-- results-table:end -->"
 ALGORITHMS = ("direct", "collision-only", "fixed-topology", "adaptive")
 PAPER_NAME = {"collision-only": "A1", "fixed-topology": "A2", "adaptive": "A3"}
 
@@ -168,7 +175,7 @@ def page(results: dict, extra: list[str] = ()) -> str:
         "Written by `python docs/make_results.py` from fresh runs; do not edit by hand.",
         "Travel time counts a robot as arrived within `goal_tolerance` of its goal;",
         "communication failure is the share of the mission a non-leader robot had no",
-        "path to the leader in the true unit-disk graph (README, Outputs and metrics).",
+        "path to the leader in the true unit-disk graph ([outputs.md](outputs.md)).",
         "",
     ]
     for name, (summaries, figures) in results.items():
@@ -206,6 +213,63 @@ def page(results: dict, extra: list[str] = ()) -> str:
     return "\n".join(lines)
 
 
+def _listed(ids) -> str:
+    """'1', '1 and 2', '1, 2 and 3'."""
+    ids = [str(i) for i in ids]
+    return ids[0] if len(ids) == 1 else ", ".join(ids[:-1]) + " and " + ids[-1]
+
+
+def why_infeasible(s: dict) -> str:
+    """What made a run infeasible, in a few words."""
+    reasons = []
+    pairs = s["collision_pairs"]
+    if len(pairs) == 1:
+        reasons.append(f"robots {_listed(pairs[0])} collide")
+    elif pairs:
+        reasons.append(f"{len(pairs)} pairs collide")
+    missing = [r["id"] for r in s["robots"] if r["arrival_s"] is None]
+    if missing:
+        reasons.append(f"robot {missing[0]} never reaches its goal" if len(missing) == 1
+                       else f"robots {_listed(missing)} never reach their goals")
+    if s.get("limits_exceeded"):
+        reasons.append(f"robots {_listed(s['limits_exceeded'])} exceed their limits")
+    return "; ".join(reasons)
+
+
+def readme_table(name: str, summaries: list[dict]) -> str:
+    """The README's block: one scenario's runs against the paper's row."""
+    seeds = sorted({s["seed"] for s in summaries})
+    lines = [f"`manet-sim run scenarios/{name}.yaml --algorithm NAME --json`, "
+             f"seed {', '.join(map(str, seeds))}:", "",
+             "| algorithm | feasible | travel time | comm failure | routing failure "
+             "| min distance | paper |",
+             "|---|---|---|---|---|---|---|"]
+    for s in summaries:
+        a = s["algorithm"]
+        paper = PAPER.get(name, {}).get(a)
+        paper_cell = ("—" if paper is None else "no" if not paper[0]
+                      else f"yes, {_num(paper[1], ' s')}, {_num(paper[2], ' %', 0)}")
+        feasible = "yes" if s["feasible"] else f"no ({why_infeasible(s)})"
+        lines.append(
+            f"| `{a}`{f' ({PAPER_NAME[a]})' if a in PAPER_NAME else ''} | {feasible} | "
+            f"{_num(s['travel_time_s'], ' s')} | {_num(s['comm_failure_pct'], ' %', 1)} | "
+            f"{_num(s['routing_failure_pct'], ' %', 1)} | "
+            f"{_num(s['min_distance_m'], ' m', 3)} | {paper_cell} |")
+    return "\n".join(lines)
+
+
+def replace_block(path: Path, block: str) -> bool:
+    """Put ``block`` between the results-table markers of ``path``; False
+    when the file has no such markers."""
+    text = path.read_text(encoding="utf-8")
+    if START not in text or END not in text:
+        return False
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    path.write_text(f"{head}{START}\n{block}\n{END}{tail}", encoding="utf-8")
+    return True
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs")
@@ -223,6 +287,10 @@ def main(argv=None) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.md").write_text(page(results, extra), encoding="utf-8")
     print(f"wrote {args.out / 'results.md'}")
+    if README_SCENARIO in results and args.out.resolve() == (ROOT / "docs").resolve():
+        if replace_block(ROOT / "README.md", readme_table(README_SCENARIO,
+                                                          results[README_SCENARIO][0])):
+            print("README.md: results table updated")
 
 
 if __name__ == "__main__":

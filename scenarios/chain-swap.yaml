@@ -1,10 +1,9 @@
 # Five robots 2.5 m apart in a line; the two ends must trade places by
 # passing the whole chain. Stresses the routing (the tree re-forms as the
 # ends pass) and collision avoidance in a corridor of robots.
-# Measured (seed 1, `manet-sim compare`): collision-only 11.14 s and
-# adaptive 11.13 s, both feasible, 0 % comm failure; fixed-topology does not
-# finish (robots held by their first access robots). Robot 2 sits exactly on
-# robot 1's line: the planner's sidestep starts are what get them past.
+# Robot 2 sits exactly on robot 1's line, which gives the solver no gradient
+# to either side: the planner's sidestep starts are what get them past
+# (docs/model.md). Compare the algorithms with `manet-sim compare`.
 name: chain-swap
 description: A chain of five robots whose two ends swap places.
 seed: 1

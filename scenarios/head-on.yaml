@@ -1,9 +1,8 @@
 # Two groups of four start 10 m apart and head for each other's places.
 # Stresses collision avoidance against oncoming robots of other layers
 # and the link between the groups while they pass.
-# Measured (seed 1): collision-only 10.72 s, adaptive 11.36 s, both without
-# collisions; comm failure stays near 42 % under both, because the groups
-# start 10 m apart, out of each other's range, and no planner can fix that.
+# The groups start 10 m apart, out of each other's range, so part of the
+# team has no path to the leader at the start under any planner.
 name: head-on
 description: Two groups of four crossing head-on.
 seed: 1

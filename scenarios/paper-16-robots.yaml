@@ -9,12 +9,8 @@
 # between blocks lose their only links), while the goal column is as
 # connected as the start. The leader, robot 1, sits at the bottom end of
 # the column, the gateway at the edge of the team as in scenario 1.
-# Measured (seed 1): collision-only 12.15 s with 43.3 % comm failure,
-# fixed-topology infeasible, adaptive 13.67 s with 0 % (1.125 times
-# collision-only). docs/results.md shows how these move with the spacing
-# and with the leader mid-column (robot 8): the ratio spreads from about
-# 1.05 to 1.22. With robot 8 as leader, spacings of 1.62 and 1.64 m made
-# adaptive collide.
+# docs/results.md has the measured numbers, and how they move with the
+# spacing and with the leader mid-column (robot 8).
 name: paper-16-robots
 description: Scenario 2 of the paper after Fig. 12; 16 robots, crossing in blocks of four.
 seed: 1

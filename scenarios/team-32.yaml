@@ -1,9 +1,7 @@
 # 32 robots in a 4 x 8 block move 10 m to the right while neighbouring
 # rows swap places. Stresses scale: many conflict sets, many messages.
-# Measured (seed 1, `manet-sim compare`): collision-only 12.12 s and
-# adaptive 12.22 s, both feasible with no collision and 0 % comm failure;
-# adaptive is the slow one to plan (crowded conflict sets: median solve
-# about 40 ms per round).
+# Adaptive planning is the slow one here (crowded conflict sets); compare
+# the algorithms with `manet-sim compare`.
 name: team-32
 description: A team of 32 moving 10 m while rows swap in pairs.
 seed: 1

@@ -1,6 +1,6 @@
 # The planner's optional courtesy term (planner.courtesy_weight) against the
 # paper's pure Algorithm 3 on scenario 1 under crashes during the crossing and
-# under loss, with uniform 1-20 ms delays (README, What is simulated).
+# under loss, with uniform 1-20 ms delays (docs/model.md, The problem P_n).
 base: ../paper-4-robots.yaml
 seeds: 3
 grid:

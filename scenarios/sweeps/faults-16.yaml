@@ -1,5 +1,5 @@
 # Faults on the paper's 16-robot scenario under adaptive planning (docs/make_faults.py
-# turns the results into the README's fault table). Delays are uniform 1-20 ms
+# turns the results into the fault table of docs/faults.md). Delays are uniform 1-20 ms
 # in every case so the seeds differ.
 base: ../paper-16-robots.yaml
 seeds: 1

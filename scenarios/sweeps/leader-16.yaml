@@ -1,6 +1,6 @@
 # The 16-robot scenario with its leader at the end of the column (robot 1, as
 # shipped) or mid-column (robot 8), under uniform 1-20 ms delays, 4 seeds
-# (README, Faults).
+# (docs/faults.md).
 base: ../paper-16-robots.yaml
 seeds: 4
 grid:
