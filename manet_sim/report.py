@@ -1,26 +1,40 @@
 """Turn a Result into files and a human summary (SPEC §6).
 
 Files are written to a temporary name in the target folder and moved into
-place, so a crash never leaves a half-written trace behind.
+place, so a crash never leaves a half-written trace behind. They get the
+permissions the umask gives, like any file made with open(), so that a run
+folder can be shared. CSV goes through the csv module: a robot id may hold a
+comma, a quote or a line break.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
-import tempfile
+import secrets
+import sys
 from pathlib import Path
 
 from .pipeline import Result
+from .provenance import collect
+from .scenario.dump import to_yaml
 from .trace import NO_ACCESS, NO_LAYER, RoundLog, Trace
 
 TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access",
                       "update", "alive")
 MESSAGE_COLUMNS = ("id", "t_send", "t_deliver", "kind", "src", "dst", "status")
+TEMP_TRIES = 100  # random temporary names tried before giving up, as tempfile does
 
 
 def atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    """Write ``text`` to ``path`` through a temporary file in the same folder.
+
+    The temporary file is created with mode 0o666 less the umask (what open()
+    gives), not the 0o600 of tempfile.mkstemp, and os.replace keeps that mode.
+    """
+    fd, tmp = _create_temporary(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
@@ -31,6 +45,18 @@ def atomic_write(path: Path, text: str) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def _create_temporary(path: Path) -> tuple[int, Path]:
+    flags = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+             | getattr(os, "O_BINARY", 0))
+    for _ in range(TEMP_TRIES):
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"{path.parent}: no free temporary name for {path.name}")
 
 
 def make_folder(out: Path) -> str | None:
@@ -51,50 +77,87 @@ def summary_json(summary: dict) -> str:
     return json.dumps(summary, indent=2, allow_nan=False) + "\n"
 
 
+def _csv_writer(buf: io.StringIO, ids: list[str]):
+    r"""A csv writer with "\n" line ends. Python before 3.12 leaves a field
+    holding a bare "\r" unquoted when the line end is "\n"; ids with one
+    get every field quoted instead, which every CSV reader takes."""
+    quote_all = sys.version_info < (3, 12) and any("\r" in i for i in ids)
+    return csv.writer(buf, lineterminator="\n",
+                      quoting=csv.QUOTE_ALL if quote_all else csv.QUOTE_MINIMAL)
+
+
 def trajectories_csv(trace: Trace) -> str:
+    """One row per robot per sample. Built a column at a time (one list
+    comprehension each) and written with one writerows call, so that little
+    Python runs per row."""
     ids = [str(i) for i in trace.ids]
-    lines = [",".join(TRAJECTORY_COLUMNS)]
-    for k, t in enumerate(trace.t.tolist()):
-        p, v, a = trace.pos[k].tolist(), trace.vel[k].tolist(), trace.acc[k].tolist()
-        layer, access = trace.layer[k].tolist(), trace.access[k].tolist()
-        update, alive = trace.update[k].tolist(), trace.alive[k].tolist()
-        for i, rid in enumerate(ids):
-            lay = "" if layer[i] == NO_LAYER else str(layer[i])
-            acc = "" if access[i] == NO_ACCESS else ids[access[i]]
-            upd = "" if update[i] < 0 else str(update[i])
-            lines.append(f"{t:.6f},{rid},{p[i][0]:.6f},{p[i][1]:.6f},{v[i][0]:.6f},{v[i][1]:.6f},"
-                         f"{a[i][0]:.6f},{a[i][1]:.6f},{lay},{acc},{upd},{int(alive[i])}")
-    return "\n".join(lines) + "\n"
+    n_samples, n = trace.layer.shape
+    names = {NO_ACCESS: "", **dict(enumerate(ids))}
+    pos, vel, acc = trace.pos, trace.vel, trace.acc
+    columns = (
+        [t for t in _fixed6(trace.t) for _ in range(n)],
+        ids * n_samples,
+        _fixed6(pos[..., 0]), _fixed6(pos[..., 1]),
+        _fixed6(vel[..., 0]), _fixed6(vel[..., 1]),
+        _fixed6(acc[..., 0]), _fixed6(acc[..., 1]),
+        ["" if x == NO_LAYER else x for x in trace.layer.ravel().tolist()],
+        [names[x] for x in trace.access.ravel().tolist()],
+        ["" if x < 0 else x for x in trace.update.ravel().tolist()],
+        trace.alive.ravel().astype(int).tolist(),
+    )
+    buf = io.StringIO()
+    out = _csv_writer(buf, ids)
+    out.writerow(TRAJECTORY_COLUMNS)
+    out.writerows(zip(*columns))
+    return buf.getvalue()
+
+
+def _fixed6(values) -> list[str]:
+    return [f"{x:.6f}" for x in values.ravel().tolist()]
 
 
 def messages_csv(trace: Trace) -> str:
     ids = [str(i) for i in trace.ids]
     t_end = trace.t_end
-    lines = [",".join(MESSAGE_COLUMNS)]
+    buf = io.StringIO()
+    out = _csv_writer(buf, ids)
+    out.writerow(MESSAGE_COLUMNS)
+    out.writerows(_message_rows(trace, ids, t_end))
+    return buf.getvalue()
+
+
+def _message_rows(trace: Trace, ids: list[str], t_end: float):
     for m, t_send, t_deliver, kind, src, dst, lost in trace.messages.rows():
         if dst is None:
-            lines.append(f"{m},{t_send:.9f},,{kind},{ids[src]},,unheard")
+            yield (m, f"{t_send:.9f}", "", kind, ids[src], "", "unheard")
             continue
         status = "lost" if lost else ("delivered" if t_deliver <= t_end else "in_flight")
         when = "" if lost else f"{t_deliver:.9f}"
-        lines.append(f"{m},{t_send:.9f},{when},{kind},{ids[src]},{ids[dst]},{status}")
-    return "\n".join(lines) + "\n"
+        yield (m, f"{t_send:.9f}", when, kind, ids[src], ids[dst], status)
 
 
 def rounds_csv(trace: Trace) -> str:
     """One row per planning round; ``solve_ms`` is wall-clock time, the one
     column that differs between two runs of the same scenario and seed."""
     ids = [str(i) for i in trace.ids]
-    lines = [",".join(RoundLog.COLUMNS)]
-    for (robot, k, t0, t1, status, waited, missing, ms, its, viol, avoid, near) in trace.rounds.rows:
-        lines.append(f"{ids[robot]},{k},{t0:.6f},{t1:.6f},{status},{waited},{missing},{ms:.3f},"
-                     f"{its},{viol:.3g},{avoid},{near}")
-    return "\n".join(lines) + "\n"
+    buf = io.StringIO()
+    out = _csv_writer(buf, ids)
+    out.writerow(RoundLog.COLUMNS)
+    out.writerows((ids[robot], k, f"{t0:.6f}", f"{t1:.6f}", status, waited, missing, f"{ms:.3f}",
+                   its, f"{viol:.3g}", avoid, near)
+                  for (robot, k, t0, t1, status, waited, missing, ms, its, viol, avoid, near)
+                  in trace.rounds.rows)
+    return buf.getvalue()
 
 
 def write_run(result: Result, out: Path) -> list[Path]:
-    """Write summary.json, trajectories.csv, messages.csv and, for the
-    planning algorithms, rounds.csv into ``out``."""
+    """Write trajectories.csv, messages.csv, for the planning algorithms
+    rounds.csv, scenario.yaml (the resolved scenario: running it repeats the
+    run) and summary.json into ``out``.
+
+    Adds ``provenance`` to ``result.summary`` first, so that what the caller
+    prints is what summary.json holds.
+    """
     out.mkdir(parents=True, exist_ok=True)
     files = {
         "trajectories.csv": trajectories_csv(result.trace),
@@ -102,6 +165,8 @@ def write_run(result: Result, out: Path) -> list[Path]:
     }
     if result.trace.rounds.rows:
         files["rounds.csv"] = rounds_csv(result.trace)
+    files["scenario.yaml"] = to_yaml(result.scenario)
+    result.summary["provenance"] = collect()
     files["summary.json"] = summary_json(result.summary)  # last: its presence marks a whole run
     written = []
     for name, text in files.items():
