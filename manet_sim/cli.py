@@ -16,7 +16,7 @@ import traceback
 from pathlib import Path
 
 from . import __version__
-from .scenario import ALGORITHMS, ScenarioError, load_scenario
+from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_INTERNAL, EXIT_USAGE = 0, 1, 2
 
@@ -47,7 +47,11 @@ def _algorithms(text: str) -> tuple[str, ...]:
 
 
 def _common(parser: argparse.ArgumentParser, out: str, json_help: str) -> None:
-    """--seed, --out, --force and --json, shared by run and compare."""
+    """--set, --seed, --out, --force and --json, shared by run and compare."""
+    parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                        dest="overrides",
+                        help="override a scenario key, dotted as in sweep files, the value read "
+                             "as YAML (time.Ts=0.25, robots.0.goal='[8, 2]'); repeatable")
     parser.add_argument("--seed", type=_seed, help="override the scenario's seed")
     parser.add_argument("--out", metavar="DIR", type=Path, help=out)
     parser.add_argument("--force", action="store_true",
@@ -93,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="load and check a scenario, run nothing")
     val.add_argument("file", metavar="FILE", help="scenario YAML file")
 
+    sub.add_parser("schema", help="print the scenario format as a JSON Schema (draft 2020-12)")
+
     swp = sub.add_parser("sweep", help="run a parameter sweep (SPEC §7); a rerun resumes it")
     swp.add_argument("file", metavar="FILE", help="sweep YAML file")
     swp.add_argument("--out", metavar="DIR", type=Path,
@@ -108,8 +114,11 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--dry-run", action="store_true",
                      help="check the sweep and list its runs, run nothing")
 
-    plt = sub.add_parser("plot", help="draw the figures of a sweep's results folder")
-    plt.add_argument("dir", metavar="DIR", type=Path, help="a sweep's results folder")
+    plt = sub.add_parser("plot", help="draw the figures of a run's folder or a sweep's results")
+    plt.add_argument("dir", metavar="DIR", type=Path,
+                     help="a run's output folder, or a sweep's results folder")
+    plt.add_argument("--animate", action="store_true",
+                     help="for a run: also write mission.gif")
     return parser
 
 
@@ -143,6 +152,21 @@ def _prepare_out(out: Path, force: bool) -> None:
         raise UsageError(problem)
 
 
+def _load(path: str, texts: list[str], *, refused: dict[str, str]) -> Scenario:
+    """The scenario file with its --set overrides applied; ``refused`` maps
+    keys that have an option of their own to that option."""
+    if not texts:
+        return load_scenario(path)
+    from .scenario.overrides import parse_overrides, with_overrides
+    from .scenario.yaml_source import read_document
+    overrides = parse_overrides(texts)
+    for o in overrides:
+        if o.key in refused:
+            raise UsageError(f"{o.source}: {o.key}: not settable with --set; "
+                             f"use {refused[o.key]} instead")
+    return with_overrides(read_document(str(path)), overrides)
+
+
 def _figures(result, out: Path) -> None:
     from .plots import write_figures
     write_figures(result.trace, out, f"{result.scenario.name} · {result.scenario.algorithm}")
@@ -153,7 +177,7 @@ def _run(args) -> int:
     from .report import human_summary, write_run
     from .world import AlgorithmUnavailable
 
-    scenario = load_scenario(args.file)
+    scenario = _load(args.file, args.overrides, refused={"seed": "--seed"})
     changes = {}
     if args.algorithm:
         changes["algorithm"] = args.algorithm
@@ -189,7 +213,8 @@ def _compare(args) -> int:
         algorithms = _algorithms(",".join(args.algorithms))
     except argparse.ArgumentTypeError as exc:
         raise UsageError(f"manet-sim compare: --algorithms: {exc}") from None
-    scenario = load_scenario(args.file)
+    scenario = _load(args.file, args.overrides,
+                     refused={"seed": "--seed", "algorithm": "--algorithms"})
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
     if args.out:
@@ -216,6 +241,12 @@ def _validate(args) -> int:
     scenario = load_scenario(args.file)
     print(f"{args.file}: ok ({len(scenario.robots)} robots, algorithm {scenario.algorithm}, "
           f"leader {scenario.leader!r})")
+    return EXIT_OK
+
+
+def _schema(args) -> int:
+    from .scenario.schema import json_schema
+    print(json.dumps(json_schema(), indent=2))
     return EXIT_OK
 
 
@@ -292,9 +323,18 @@ def _sweep_plots(out: Path, records: list[dict], keys: list[str]) -> None:
 
 
 def _plot(args) -> int:
+    """A sweep's figures when DIR holds results.jsonl, else a run's when it
+    holds trajectories.csv."""
     from . import sweep as sw
+    from .run_folder import TRAJECTORIES_FILE
     if not (args.dir / sw.RESULTS_JSONL).is_file():
-        raise UsageError(f"{args.dir}: not a sweep's results folder (no {sw.RESULTS_JSONL})")
+        if (args.dir / TRAJECTORIES_FILE).is_file():
+            return _plot_run(args)
+        raise UsageError(f"{args.dir}: not a run's folder (no {TRAJECTORIES_FILE}) and "
+                         f"not a sweep's results folder (no {sw.RESULTS_JSONL})")
+    if args.animate:
+        raise UsageError(f"{args.dir}: --animate: draws one run's mission; this is a sweep's "
+                         "results folder")
     manifest = args.dir / sw.MANIFEST
     records = sw.read_records(args.dir)
     try:
@@ -305,11 +345,27 @@ def _plot(args) -> int:
     return EXIT_OK
 
 
+def _plot_run(args) -> int:
+    from .plots import animate, write_figures
+    from .run_folder import RunFolderError, read_run
+    try:
+        scenario, trace = read_run(args.dir)
+    except RunFolderError as exc:
+        raise UsageError(str(exc)) from None
+    title = f"{scenario.name} · {scenario.algorithm}"
+    written = write_figures(trace, args.dir, title)
+    if args.animate:
+        written.append(animate(trace, args.dir / "mission.gif", title))
+    for path in written:
+        print(f"  figure {path}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": _run, "compare": _compare, "validate": _validate, "sweep": _sweep,
-                "plot": _plot}[args.command](args)
+                "plot": _plot, "schema": _schema}[args.command](args)
     except ScenarioError as exc:
         for problem in exc.problems:
             print(problem, file=sys.stderr)

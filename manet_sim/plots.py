@@ -224,8 +224,9 @@ def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]
     """One figure per swept parameter (besides ``algorithm``) with two or more
     values: each metric against it, one line per algorithm, mean and 95 %
     interval over every run at that value (seeds and the other parameters
-    pooled). Returns the files written."""
-    from .sweep import metric_values, stats
+    pooled): the t-interval, or for a share the Wilson interval, drawn by its
+    own asymmetric bounds. Returns the files written."""
+    from .sweep import metric_stats, metric_values
 
     plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
@@ -245,18 +246,23 @@ def sweep_figures(records: list[dict], keys: list[str], out: Path) -> list[Path]
         fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
         for ax, (metric, label, scale) in zip(axes.flat, SWEEP_PANELS):
             for n, (algorithm, color) in enumerate(zip(algorithms, _colors(len(algorithms)))):
-                mean, err, at = [], [], []
+                mean, below, above, at = [], [], [], []
                 for x, v in zip(xs, values):
                     group = [r for r in records if r.get("params", {}).get(key) == v
                              and _algorithm(r) == algorithm]
-                    st = stats(metric_values(group, metric))
+                    st = metric_stats(metric_values(group, metric), metric)
                     if st["mean"] is not None:
                         at.append(x)
                         mean.append(st["mean"] * scale)
-                        err.append((st["ci95"] or 0.0) * scale)
+                        if "low" in st:  # a share: the Wilson bounds, not centred on the mean
+                            below.append(max(0.0, st["mean"] - st["low"]) * scale)
+                            above.append(max(0.0, st["high"] - st["mean"]) * scale)
+                        else:
+                            below.append((st["ci95"] or 0.0) * scale)
+                            above.append((st["ci95"] or 0.0) * scale)
                 if at:
                     ax.errorbar(np.asarray(at, float) + 0.01 * n * (xs[-1] - xs[0] or 1), mean,
-                                yerr=err, marker="o", ms=4, capsize=3, color=color,
+                                yerr=[below, above], marker="o", ms=4, capsize=3, color=color,
                                 label=algorithm)
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)

@@ -12,9 +12,19 @@ error (status ``error``) and counts as finished; an executor that breaks
 runs it was holding, so a rerun does them.
 
 ``results.jsonl`` records: ``run_id``, ``params``, ``replicate``, ``seed``
-(the run's scenario seed: ``manet-sim run BASE --seed SEED`` with the
-overrides repeats the run), ``status``, ``error``, ``wall_s`` and ``summary``
-(the summary.json object, or null after an error).
+(the run's scenario seed), ``command`` (the ``manet-sim run BASE --set k=v
+... --seed SEED`` line that repeats the run), ``status``, ``error``,
+``wall_s`` and ``summary`` (the summary.json object, or null after an error).
+
+``summary.csv`` has, per parameter combination and metric, ``_mean``,
+``_std``, ``_ci95`` and ``_n`` over the seeds. For continuous metrics
+``ci95`` is the half-width of the 95 % t-interval, mean ± ci95. The shares
+(``feasible``, and ``collisions`` as the share of runs with one) get the 95 %
+Wilson score interval instead, which stays inside [0, 1] and is sensible for
+a handful of runs: its bounds are the extra columns ``feasible_low``,
+``feasible_high``, ``collisions_low`` and ``collisions_high`` (appended after
+the others), and their ``ci95`` is half its width, (high − low) / 2. That
+interval is not centred on the mean, so draw or quote it by its bounds.
 """
 
 from __future__ import annotations
@@ -23,6 +33,7 @@ import concurrent.futures as cf
 import json
 import math
 import os
+import shlex
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +59,8 @@ SUMMARY_COLUMNS = (
 METRICS = ("feasible", "travel_time_s", "travel_time_survivors_s", "comm_failure_pct", "routing_failure_pct",
            "min_distance_m", "collisions", "messages_sent", "solver.median_ms",
            "solver.stale_rounds")
+SHARES = ("feasible", "collisions")  # 0 or 1 per run: a Wilson interval, not a t-interval
+Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 RUN_COLUMNS = ("run_id", "replicate", "seed", "status", "error", "wall_s")
 
 
@@ -267,10 +280,21 @@ class Results:
         self.records[record["run_id"]] = record
 
 
+def repeat_command(run: RunSpec) -> str:
+    """The shell command that repeats ``run`` on its own: ``manet-sim run
+    BASE --set k=v ... --seed SEED``, BASE as the sweep names it."""
+    from .scenario.overrides import override_text
+    words = ["manet-sim", "run", run.source]
+    for key, value in run.params.items():
+        words += ["--set", override_text(key, value)]
+    words += ["--seed", str(run.seed)]
+    return shlex.join(words)
+
+
 def record_of(run: RunSpec, outcome: dict) -> dict:
     return {"run_id": run.run_id, "params": run.params, "replicate": run.replicate,
-            "seed": run.seed, "status": outcome["status"], "error": outcome["error"],
-            "wall_s": outcome["wall_s"], "summary": outcome["summary"]}
+            "seed": run.seed, "command": repeat_command(run), "status": outcome["status"],
+            "error": outcome["error"], "wall_s": outcome["wall_s"], "summary": outcome["summary"]}
 
 
 # --- running -------------------------------------------------------------------------
@@ -341,6 +365,33 @@ def stats(values: list[float]) -> dict:
     return {"n": n, "mean": mean, "std": std, "ci95": _t95(n) * std / math.sqrt(n)}
 
 
+def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a share: inside [0, 1] and not degenerate
+    at 0 or n successes, unlike mean ± t-interval on a few 0/1 runs."""
+    p = successes / n
+    z2 = z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact where rounding is not
+    high = 1.0 if successes == n else min(1.0, centre + half)
+    return low, high
+
+
+def share_stats(values: list[float]) -> dict:
+    """stats() of 0/1 values, with the 95 % Wilson interval as ``low`` and
+    ``high`` and half its width as ``ci95``."""
+    st = stats(values)
+    if st["n"] == 0:
+        return {**st, "low": None, "high": None}
+    low, high = wilson(round(math.fsum(values)), st["n"])
+    return {**st, "ci95": (high - low) / 2, "low": low, "high": high}
+
+
+def metric_stats(values: list[float], metric: str) -> dict:
+    """share_stats() for the shares, stats() for the rest."""
+    return share_stats(values) if metric in SHARES else stats(values)
+
+
 def metric_values(records: list[dict], metric: str) -> list[float]:
     out = []
     for r in records:
@@ -370,19 +421,24 @@ def aggregate(records: list[dict], keys: list[str]) -> list[dict]:
         row = {"params": {k: params.get(k) for k in keys}, "runs": len(members),
                "errors": sum(r.get("status") != "ok" for r in members)}
         for m in METRICS:
-            row[m] = stats(metric_values(members, m))
+            row[m] = metric_stats(metric_values(members, m), m)
         rows.append(row)
     return rows
 
 
 def summary_csv(rows: list[dict], keys: list[str]) -> str:
+    """One line per parameter combination; the shares' Wilson bounds come
+    last, after the columns every metric has."""
+    bounds = [(m, s) for m in SHARES for s in ("low", "high")]
     head = keys + ["runs", "errors"] + [f"{m}_{s}" for m in METRICS for s in ("mean", "std",
                                                                             "ci95", "n")]
+    head += [f"{m}_{s}" for m, s in bounds]
     lines = [",".join(head)]
     for row in rows:
         cells = [row["params"][k] for k in keys] + [row["runs"], row["errors"]]
         for m in METRICS:
             cells += [row[m][s] for s in ("mean", "std", "ci95", "n")]
+        cells += [row[m].get(s) for m, s in bounds]
         lines.append(",".join(_csv_cell(c) for c in cells))
     return "\n".join(lines) + "\n"
 
@@ -396,9 +452,17 @@ def _pm(st: dict, scale: float = 1.0, digits: int = 2, unit: str = "") -> str:
     return text + unit
 
 
+def _share(st: dict) -> str:
+    """A share in per cent with its Wilson interval: ``67 % [21, 94]``."""
+    if st["mean"] is None:
+        return "—"
+    return f"{st['mean'] * 100:.0f} % [{st['low'] * 100:.0f}, {st['high'] * 100:.0f}]"
+
+
 def summary_table(rows: list[dict], keys: list[str]) -> str:
-    """The aggregated table as text: mean ± 95 % interval over seeds. Keys
-    that take one value only are left out (summary.csv has them)."""
+    """The aggregated table as text: mean ± 95 % t-interval over seeds, and
+    the shares with their 95 % Wilson interval in brackets. Keys that take
+    one value only are left out (summary.csv has them)."""
     keys = [k for k in keys if len({json.dumps(r["params"][k], sort_keys=True)
                                     for r in rows}) > 1] or keys[:1]
     head = keys + ["runs", "feasible", "travel time (s)", "comm failure (%)", "min distance (m)",
@@ -407,9 +471,9 @@ def summary_table(rows: list[dict], keys: list[str]) -> str:
     for row in rows:
         body.append([_csv_cell(row["params"][k]) for k in keys] + [
             f"{row['runs']}" + (f" ({row['errors']} err)" if row["errors"] else ""),
-            _pm(row["feasible"], 100, 0, " %"), _pm(row["travel_time_s"]),
+            _share(row["feasible"]), _pm(row["travel_time_s"]),
             _pm(row["comm_failure_pct"], 1, 1), _pm(row["min_distance_m"], 1, 3),
-            _pm(row["collisions"], 100, 0, " %")])
+            _share(row["collisions"])])
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
     lines = ["  ".join(str(h).ljust(w) for h, w in zip(head, widths)),
              "  ".join("-" * w for w in widths)]

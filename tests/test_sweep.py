@@ -334,3 +334,86 @@ def test_team_size_is_sweepable(tmp_path):
     from manet_sim.scenario import build_scenario
     from manet_sim.scenario.yaml_source import Document
     assert len(build_scenario(Document(*big.task())).robots) == 64
+
+
+# --- shares get the Wilson interval; every record names the command that repeats it --------
+
+
+def test_the_wilson_interval_of_2_of_3_is_inside_0_1():
+    low, high = sw.wilson(2, 3)
+    assert (round(low, 4), round(high, 4)) == (0.2077, 0.9385)
+    st = sw.share_stats([1.0, 1.0, 0.0])
+    assert st["mean"] == pytest.approx(2 / 3)
+    assert (st["low"], st["high"]) == (low, high)
+    assert st["ci95"] == pytest.approx((high - low) / 2)
+
+
+def test_the_wilson_interval_of_none_and_all_stays_within_0_1():
+    z2 = sw.Z95 ** 2
+    assert sw.wilson(0, 5) == (0.0, pytest.approx(z2 / (5 + z2)))  # 0.4345
+    assert sw.wilson(5, 5) == (pytest.approx(5 / (5 + z2)), 1.0)  # 0.5655
+    for k in range(6):
+        low, high = sw.wilson(k, 5)
+        assert 0.0 <= low <= k / 5 <= high <= 1.0
+    assert sw.share_stats([])["low"] is None
+
+
+def share_records(feasible):
+    return [{"run_id": str(i), "status": "ok", "params": {"time.Ts": 0.5},
+             "summary": {"feasible": f, "collisions": int(not f), "travel_time_s": 5.0 + i}}
+            for i, f in enumerate(feasible)]
+
+
+def test_the_table_and_summary_csv_show_shares_with_their_wilson_bounds():
+    rows = sw.aggregate(share_records([True, True, False]), ["time.Ts"])
+    table = sw.summary_table(rows, ["time.Ts"])
+    assert "143" not in table
+    assert "67 % [21, 94]" in table and "33 % [6, 79]" in table
+    assert "6.00 ± " in table  # continuous metrics keep mean ± t-interval
+    head, line = sw.summary_csv(rows, ["time.Ts"]).splitlines()
+    cells = dict(zip(head.split(","), line.split(",")))
+    assert list(cells)[-4:] == ["feasible_low", "feasible_high", "collisions_low",
+                                "collisions_high"]
+    assert float(cells["feasible_low"]) == pytest.approx(0.2077, abs=1e-4)
+    assert float(cells["feasible_high"]) == pytest.approx(0.9385, abs=1e-4)
+    assert float(cells["feasible_ci95"]) == pytest.approx((0.9385 - 0.2077) / 2, abs=1e-4)
+    assert float(cells["travel_time_s_ci95"]) == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)
+
+
+def test_sweep_figures_draw_shares_of_none_and_all(tmp_path):
+    from manet_sim.plots import sweep_figures
+    records = share_records([True, True, True])
+    records += [{**r, "params": {"time.Ts": 1.0}} for r in share_records([False, False])]
+    written = sweep_figures(records, ["time.Ts"], tmp_path)
+    assert [p.name for p in written] == ["time.Ts.png"] and written[0].stat().st_size > 10_000
+
+
+ODD = """\
+base: paper-4-robots.yaml
+seeds: 1
+grid:
+  algorithm: [direct]
+  time.t_max: [4.0]
+  robots.0.goal: [[8.0, 2.5]]
+  radio.delay: [{model: uniform, low: 0.001, high: 0.02}]
+  name: ["it's a test"]
+"""
+
+
+def test_a_records_command_repeats_its_run(tmp_path, capsys):
+    import shlex
+
+    from manet_sim.cli import main
+    spec = load_sweep(str(sweep_file(tmp_path, ODD)))
+    run = spec.runs[0]
+    record = sw.record_of(run, sw.run_task(*run.task()))
+    assert record["status"] == "ok", record["error"]
+    words = shlex.split(record["command"])
+    assert words[:3] == ["manet-sim", "run", str(tmp_path / "paper-4-robots.yaml")]
+    assert words[-2:] == ["--seed", str(run.seed)]
+    assert "name=it's a test" in words and "algorithm=direct" in words
+    out = tmp_path / "again"
+    assert main(words[1:] + ["--out", str(out), "--no-plots", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["fingerprint"] == record["summary"]["fingerprint"]
+    assert summary["t_end"] <= 4.0 and summary["scenario"] == "it's a test"
