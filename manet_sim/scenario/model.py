@@ -26,27 +26,48 @@ Vec2 = tuple[float, float]
 Check = Callable[[object], "str | None"]
 
 
+def bounds(**schema) -> Callable[[Check], Check]:
+    """Give a check the JSON-Schema keywords that hold when it passes, as
+    its ``json_schema`` attribute (read by scenario.schema and .reference)."""
+    def mark(check: Check) -> Check:
+        check.json_schema = schema  # type: ignore[attr-defined]
+        return check
+    return mark
+
+
+@bounds(exclusiveMinimum=0)
 def positive(x: float) -> str | None:
     return None if x > 0 else "expected a positive number"
 
 
+@bounds(minimum=0)
 def non_negative(x: float) -> str | None:
     return None if x >= 0 else "expected a number >= 0"
 
 
+@bounds(minimum=0, maximum=1)
 def probability(x: float) -> str | None:
     return None if 0 <= x <= 1 else "expected a probability in [0, 1]"
 
 
 def at_least(bound: float) -> Check:
+    @bounds(minimum=bound)
     def check(x: float) -> str | None:
         return None if x >= bound else f"expected a number >= {bound:g}"
     return check
 
 
 def in_range(low: float, high: float) -> Check:
+    @bounds(exclusiveMinimum=low, maximum=high)
     def check(x: float) -> str | None:
         return None if low < x <= high else f"expected a number in ({low:g}, {high:g}]"
+    return check
+
+
+def one_of(names: tuple[str, ...]) -> Check:
+    @bounds(enum=list(names))
+    def check(x: str) -> str | None:
+        return None if x in names else f"expected one of {', '.join(names)}"
     return check
 
 
@@ -155,6 +176,7 @@ JITTER_MODELS = {cls.model: cls for cls in (NoJitter, UniformJitter, Exponential
 JitterModel = Union[NoJitter, UniformJitter, ExponentialJitter]
 
 
+@bounds(exclusiveMinimum=0, maximum=1)
 def probability_above_zero(x: float) -> str | None:
     return None if 0 < x <= 1 else "expected a probability in (0, 1]"
 
@@ -248,7 +270,7 @@ class Scenario:
     description: str = key("free text", "")
     seed: int = key("master seed; every random stream is derived from it", 0,
                     check=non_negative)
-    algorithm: str = key(" | ".join(ALGORITHMS), "adaptive")
+    algorithm: str = key(" | ".join(ALGORITHMS), "adaptive", check=one_of(ALGORITHMS))
     time: TimeConfig = field(default_factory=TimeConfig)
     robot_defaults: RobotParams = field(default_factory=RobotParams)
     radio: RadioConfig = field(default_factory=RadioConfig)
