@@ -228,8 +228,9 @@ def _compare(args) -> int:
                 _figures(result, args.out / algorithm)
         runs.append(result.summary)
     if args.json:
-        print(json.dumps({"scenario": scenario.name, "seed": scenario.seed, "runs": runs},
-                         allow_nan=False))
+        from .provenance import collect
+        print(json.dumps({"scenario": scenario.name, "seed": scenario.seed, "runs": runs,
+                          "provenance": collect()}, allow_nan=False))
     else:
         print(comparison_table(runs))
         if args.out:

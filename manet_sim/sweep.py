@@ -227,6 +227,7 @@ class Results:
         manifest = self.out / MANIFEST
         mine = {"sweep": self.sweep.name, "base": self.sweep.base,
                 "sweep_seed": self.sweep.sweep_seed, "base_digest": self.sweep.base_digest}
+        found = None
         if manifest.exists():
             try:
                 found = json.loads(manifest.read_text())
@@ -241,6 +242,11 @@ class Results:
             raise SweepSetupError(f"{self.out}: --out: folder holds files that are not "
                                    "a sweep's; choose another --out")
         mine["keys"] = self.keys
+        # provenance once per sweep: what started it, and what resumed it
+        from .provenance import collect
+        previous = found if isinstance(found, dict) else {}
+        mine["provenance"] = previous.get("provenance") or collect()
+        mine["resumed"] = list(previous.get("resumed", [])) + ([collect()] if previous else [])
         atomic_write(manifest, json.dumps(mine, indent=2) + "\n")
         self._read_done()
         atomic_write(self.csv, "".join(self._csv_line(r) for r in [None, *self.records.values()]))

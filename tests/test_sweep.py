@@ -107,6 +107,11 @@ def test_a_rerun_skips_finished_runs(tmp_path):
     assert proc.returncode == 0
     assert "4 already in" in proc.stderr and "running 0" in proc.stderr
     assert (out / "results.jsonl").read_bytes() == before
+    # the sweep records its provenance once, and each resumption beside it
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert manifest["provenance"]["manet_sim"] and len(manifest["resumed"]) == 1
+    first = json.loads((out / "results.jsonl").read_text().splitlines()[0])
+    assert "provenance" not in first["summary"]
 
 
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
