@@ -48,6 +48,6 @@ radio:
   delay: {model: constant, value: 0.002}
   loss: 0.0
 planner:
-  knots: 4
+  profile: safe              # or paper: Algorithms 3-4 as written (knots 4, SLSQP)
   compute_time: 0.0
 goal_tolerance: 0.05

@@ -71,13 +71,18 @@ def test_a_crash_at_the_end_of_the_16_robot_column_lets_everyone_else_arrive():
 
 def test_plan_copies_repeat_each_plan_and_cut_stale_rounds_under_loss():
     lossy = paper_4(loss=0.3)
-    once = simulate(lossy).summary
+    once = simulate(lossy)
     twice = simulate(dataclasses.replace(lossy, planner=dataclasses.replace(
-        lossy.planner, plan_copies=2))).summary
-    assert twice["traffic"]["PLAN"]["sent"] == 2 * twice["solver"]["solves"]
-    assert once["traffic"]["PLAN"]["sent"] == once["solver"]["solves"]
-    assert twice["solver"]["stale_rounds"] < 0.75 * once["solver"]["stale_rounds"]
-    assert twice["collisions"] == 0
+        lossy.planner, plan_copies=2)))
+    start = len(lossy.robots)  # each robot announces its resting start once
+    # per round: the plan, plan_copies - 1 repeats, and the mid copy of the plan before
+    # (a round the end of the run cuts short has sent its mid copy only)
+    for result, per_round in ((once, 2), (twice, 3)):
+        rounds = len(result.trace.rounds.rows)
+        sent = result.summary["traffic"]["PLAN"]["sent"]
+        assert per_round * rounds + start <= sent <= per_round * rounds + 2 * start
+    assert twice.summary["solver"]["stale_rounds"] < 0.75 * once.summary["solver"]["stale_rounds"]
+    assert twice.summary["collisions"] == 0 and once.summary["collisions"] == 0
 
 
 def test_plan_copies_must_fit_in_the_wait():

@@ -73,6 +73,30 @@ def test_timer_disconnects_then_succession_elects():
     assert b.on_sync(Sync(0, 6, 0, "a", 1, "a"), 6.0) != [] and not b.is_leader
 
 
+def test_a_recovered_designated_leader_keeps_leading_when_a_successor_is_heard_first():
+    a = Router("a", ("a", "b"), leader="a", Ts=1.0)
+    a.leader_tick(2, 2.0)  # update 3, then a is down while b leads
+    assert a.on_sync(Sync(0, 7, 1, "b", 1, "b"), 7.2) == ()  # b's round, heard first
+    assert a.is_leader and a.layer == 0
+    assert a.leader_tick(7, 8.0) == [Sync(0, 8, 0, "a", 1, "a")]
+    # a newer term (a scheduled leader change) is still adopted
+    assert a.on_sync(Sync(1, 9, 0, "b", 1, "b"), 9.0) != () and not a.is_leader
+
+
+def test_recovery_hands_back_even_when_the_successor_ticks_first():
+    """b's clock runs 0.2 s ahead, so after a recovers at 5.2 it hears b's
+    round (5.3) before its own tick (5.5); it must lead again all the same."""
+    scenario = squad([{"t": 2.2, "fail": "a"}, {"t": 5.2, "recover": "a"}])
+    import dataclasses
+    robots = list(scenario.robots)
+    robots[1] = dataclasses.replace(robots[1], params=dataclasses.replace(
+        robots[1].params, clock_offset=0.2))
+    trace = run_world(dataclasses.replace(scenario, robots=tuple(robots)))
+    assert layers_at(trace, 5.4)[2] == 1  # b leads until a's tick
+    assert layers_at(trace, 6.1) == ([0, 1, 2, 3], [-1, 0, 1, 2], 0)
+    assert layers_at(trace, 8.9)[2] == 0
+
+
 def test_a_robot_alone_never_elects_itself():
     b = Router("b", ("a", "b"), leader="a", Ts=1.0)
     b.on_sync(Sync(0, 1, 0, "a", 1, "a"), 1.0)

@@ -259,7 +259,7 @@ def test_resolved_scenario_fills_in_every_key():
     assert data["radio"]["delay"] == {"model": "constant", "value": 0.002}
     assert data["radio"]["jitter"] == {"model": "none"}
     events = to_data(load_scenario(GOLDEN / "leader-failure.yaml"))["events"]
-    assert events == [{"t": 1.2, "fail": "a"}, {"t": 4.2, "recover": "a"}]
+    assert events == [{"t": 1.2, "fail": "a", "mode": "coast"}, {"t": 4.2, "recover": "a"}]
 
 
 def test_resolved_yaml_keeps_every_float_and_every_id_as_text(tmp_path):

@@ -89,8 +89,41 @@ def test_all_errors_of_a_file_are_reported_at_once(write):
     assert [p.line for p in info.value.problems] == [7, 9, 10]
 
 
-def test_the_spec_example_loads_unchanged():
-    s = load_scenario(PAPER_4)
+SPEC_EXAMPLE = """\
+name: paper-4-robots
+description: Scenario 1 of the paper; robots 1 and 2 cross.
+seed: 1
+algorithm: adaptive          # direct | collision-only | fixed-topology | adaptive
+leader: 1
+time:
+  t_max: 30.0                # s, the mission is cut off here
+  Ts: 0.5                    # routing update period
+  Tc: 0.5                    # planning update period
+  Tp: 2.0                    # planning horizon
+robot_defaults:
+  radius: 0.15
+  comm_range: 3.0
+  sensor_range: 1.5
+  max_speed: 1.0
+  max_accel: 1.0
+robots:
+  - {id: 1, start: [0.0, 0.0], goal: [8.0, 2.0]}
+  - {id: 2, start: [0.0, 2.0], goal: [8.0, 0.0]}
+  - {id: 3, start: [0.0, 4.8], goal: [8.0, 4.7]}
+  - {id: 4, start: [0.0, -2.9], goal: [8.0, -2.8]}
+radio:
+  delay: {model: constant, value: 0.002}   # or {model: uniform, low:, high:}
+  loss: 0.0                                # per-receiver drop probability
+planner:
+  knots: 4
+  compute_time: 0.0
+goal_tolerance: 0.05
+"""
+
+
+def test_the_spec_example_loads_unchanged(write):
+    """SPEC §5's example, verbatim."""
+    s = load_scenario(write(SPEC_EXAMPLE))
     assert s.name == "paper-4-robots" and s.algorithm == "adaptive" and s.seed == 1
     assert s.ids == (1, 2, 3, 4) and s.leader == 1 and s.leader_index == 0
     assert s.robots[3].start == (0.0, -2.9) and s.robots[3].goal == (8.0, -2.8)
@@ -99,6 +132,17 @@ def test_the_spec_example_loads_unchanged():
     assert (p.radius, p.comm_range, p.sensor_range, p.max_speed, p.max_accel) == (0.15, 3.0, 1.5, 1.0, 1.0)
     assert s.radio.delay == ConstantDelay(0.002) and s.radio.loss == 0.0
     assert s.planner.knots == 4 and s.planner.compute_time == 0.0 and s.goal_tolerance == 0.05
+
+
+def test_the_shipped_scenario_1_is_the_spec_example_on_the_default_profile():
+    shipped, spec = load_scenario(PAPER_4), load_scenario(SPEC_EXAMPLE_DICT())
+    assert shipped.robots == spec.robots and shipped.time == spec.time
+    assert shipped.planner.profile == "safe" and spec.planner.profile == "safe"
+
+
+def SPEC_EXAMPLE_DICT():
+    import yaml
+    return yaml.safe_load(SPEC_EXAMPLE)
 
 
 def test_robot_entries_override_defaults_and_yaml12_floats_read(write):

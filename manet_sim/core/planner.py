@@ -110,6 +110,7 @@ class Problem:
     max_iterations: int = 60
     lookahead: tuple = (2.0, 100.0, 0.3)  # (seconds, weight, zone m): see the module doc
     courtesy_cost: tuple = (10.0, 0.3)  # (weight, zone m): see the module doc
+    sidestep: bool = True  # extra starts stepping aside of a head-on neighbour
 
 
 @dataclass(frozen=True, eq=False)
@@ -313,7 +314,7 @@ def solve(pb: Problem, warm: Trajectory | None = None) -> Solution:
     second = bool(pb.avoid) and warm is not None
     fallbacks = [lambda: _initial_guess(pb, c, None),
                  lambda: _initial_guess(pb, c, None, toward_goal=True)]
-    if pb.avoid:  # a head-on meeting is a saddle for SLSQP: step aside to either side
+    if pb.avoid and pb.sidestep:  # a head-on meeting is a saddle for SLSQP: step aside
         fallbacks += [lambda: _sidestep(pb, c, +1.0), lambda: _sidestep(pb, c, -1.0)]
     best = None
     iterations = 0

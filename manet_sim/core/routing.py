@@ -147,6 +147,12 @@ class Router:
                         return NOTHING
         if msg.sender == self.me or msg.leader not in self._rank:
             return NOTHING
+        if self.is_leader and self.precedence == 0 and msg.term == term:
+            # A successor led while this, the term's designated leader, was
+            # down: catch up with its count and go on leading; the next tick
+            # floods the same round with precedence 0, which outranks it.
+            self.update = max(self.update, msg.update)
+            return NOTHING
         self.is_leader = False
         self.term, self.update, self.precedence = msg.term, msg.update, msg.precedence
         self.leader, self.layer, self.access = msg.leader, msg.layer, msg.sender

@@ -80,7 +80,8 @@ def _event(event: Event) -> dict:
     """``{t, ACTION: robot id, ...any further keys}``."""
     out = {"t": _plain(event.t), event.action: _plain(event.robot)}
     out.update((f.name, _plain(getattr(event, f.name))) for f in _own_fields(event)
-               if f.name not in ("t", "action", "robot"))
+               if f.name not in ("t", "action", "robot")
+               and (f.name != "mode" or event.action == "fail"))
     return out
 
 

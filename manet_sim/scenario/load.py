@@ -343,6 +343,9 @@ class _Reader:
                 out.append(Event(t, None, None, **extra))
                 continue
             rid = self.robot_id(entry[actions[0]], here + (actions[0],))
+            if "mode" in entry and actions[0] != "fail":
+                self.fail(here + ("mode",), f"expected mode only with fail, got it with "
+                          f"{actions[0]}", at_key=True)
             out.append(Event(t, actions[0], rid, **extra))
         return tuple(out)
 

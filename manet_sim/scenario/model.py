@@ -232,34 +232,110 @@ class RoutingConfig:
 EVENT_ACTIONS = ("fail", "recover", "leader_change")
 
 
+CRASH_MODES = ("coast", "brake")
+PROFILES = ("safe", "paper")
+
+
 @dataclass(frozen=True)
 class Event:
     """One scheduled change: ``{t: 5.0, fail: 3}``, ``{t: 9.0, recover: 3}``,
-    ``{t: 4.0, leader_change: 2}``."""
+    ``{t: 4.0, leader_change: 2}``; a ``fail`` may add ``mode: coast | brake``
+    (what the crashed robot's controller does: follow its committed
+    trajectory to rest, the default, or stop at a_max from where it is)."""
 
     t: float
     action: str
     robot: RobotId
+    mode: str = key("with `fail`: coast (follow the committed trajectory to rest) | brake "
+                    "(stop at a_max from where it is)", "coast", check=one_of(CRASH_MODES))
+
+
+# Defaults that depend on planner.profile: `paper` runs Algorithms 3-4 as the
+# paper writes them, `safe` is the planner of docs/safety.md. A key left out of
+# a scenario takes its profile's value (listed in each key's doc).
+PROFILE_DEFAULTS = {
+    "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
+              "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
+              "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0},
+    "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
+             "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
+             "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3},
+}
+
+
+def _profiled(doc: str, check: Check | None = None):
+    values = ", ".join(f"{name}: {d[doc.split(':')[0]]!r}" for name, d in PROFILE_DEFAULTS.items())
+    key_name, text = doc.split(":", 1)
+    return key(f"{text.strip()} (default by planner.profile; {values})".replace("True", "true")
+               .replace("False", "false"), None, check=check)
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    knots: int = key("number of equal B-spline segments over Tp", 4, check=at_least(1))
+    profile: str = key("safe | paper: the safe planner of docs/safety.md, or Algorithms 3-4 "
+                       "as the paper writes them (SLSQP, the paper's cost, nothing added); "
+                       "sets the defaults of the keys below that say so", "safe",
+                       check=one_of(PROFILES))
+    knots: int = _profiled("knots: number of equal B-spline segments over Tp", at_least(1))
     compute_time: float = key("s; modelled time one solve takes; less than Tc", 0.0,
                               check=non_negative)
     wait_fraction: float = key(
         "share of Tc a robot waits for its predecessors' plans before planning against "
-        "the latest predictions it has", 0.5, check=in_range(0.0, 1.0))
+        "the latest predictions it has; under `safe` the plan takes effect at this point "
+        "of the round, for every robot", 0.5, check=in_range(0.0, 1.0))
     plan_copies: int = key(
         "times each PLAN is broadcast (1: once, as in the paper; more: repeated "
         "copy_gap apart, so that one loss does not make a stale round)", 1,
         check=at_least(1))
     copy_gap: float = key("s; time between the copies of a PLAN", 0.01, check=positive)
+    progress_weight: float = _profiled(
+        "progress_weight: weight of the mean squared distance to the goal over the horizon, "
+        "added to the paper's terminal cost so that moving now beats moving later",
+        non_negative)
+    lookahead_weight: float = _profiled(
+        "lookahead_weight: `paper` only: penalty on a straight run from the plan's end to the "
+        "goal passing close to an avoided neighbour (the tuned planner used 100)", non_negative)
+    terminal_weight: float = _profiled(
+        "terminal_weight: `paper` only: weight on |v(T)|^2 (and a tenth of it on |a(T)|^2), so "
+        "that a robot comes to rest on its goal (the tuned planner used 0.01)", non_negative)
+    handover: int = _profiled(
+        "handover: relays besides the access robot a robot may plan to stay in range of, so "
+        "that routing can move it to another relay (`adaptive`)", at_least(0))
+    free_start: bool = _profiled(
+        "free_start: `paper` only: a robot setting off from rest picks its first acceleration "
+        "freely")
+    sidestep: bool = _profiled(
+        "sidestep: `paper` only: extra SLSQP starts stepping aside of a head-on neighbour")
+    relaxed: bool = _profiled(
+        "relaxed: when no plan keeps the robot in range, follow the one that strays least "
+        "(a relaxed round) instead of failing")
+    distress: bool = _profiled(
+        "distress: `paper` only: a robot with no feasible plan says so, and robots ranked "
+        "before it keep clear of it")
+    last_access: bool = _profiled(
+        "last_access: after missed updates, keep staying near the last access robot while it "
+        "still beacons from a layer")
+    right_hand: float = _profiled(
+        "right_hand: `safe` only: pull to the right, at this weight, when a neighbour blocks "
+        "the way (the tie-breaking rule of docs/safety.md)", non_negative)
+    leash: float = key(
+        "m; `safe` only: how far a plan may take a robot from where it starts; 0: the largest "
+        "value for which docs/safety.md's guarantee holds for this team", 0.0,
+        check=non_negative)
+    frozen_after: int = key(
+        "`safe` only: rounds a robot that should be heard may stay silent before the others "
+        "take it for crashed and plan around its last trajectory", 4, check=at_least(1))
     courtesy_weight: float = key(
-        "weight of the soft clearance a robot keeps from sensed robots ranked after it "
-        "(0: none, the paper's Algorithm 3)", 0.0, check=non_negative)
+        "`paper` only: weight of the soft clearance a robot keeps from sensed robots ranked "
+        "after it (0: none, the paper's Algorithm 3)", 0.0, check=non_negative)
     courtesy_zone: float = key("m beyond R_i + R_j over which that clearance is kept", 0.3,
                                check=positive)
+
+    def __post_init__(self):
+        defaults = PROFILE_DEFAULTS.get(self.profile, PROFILE_DEFAULTS["safe"])
+        for name, value in defaults.items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
 
 
 @dataclass(frozen=True)

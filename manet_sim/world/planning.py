@@ -68,7 +68,6 @@ from ..trace import RoundLog
 
 OFF_PLAN = 0.05  # m; a sensed robot this far from its latest plan is not following it
 OFF_STALE_PLAN = 0.01  # m; the same when its plan of this round has not come
-MAX_HANDOVERS = 2  # relays besides the access robot a robot plans against each round
 
 
 class RoundPlanner:
@@ -123,7 +122,7 @@ class RoundPlanner:
         # a layer: keep staying in its range rather than plan with no range
         # constraint and drift off. The routing itself still counts this
         # robot disconnected until an update arrives.
-        if r.last_access is not None and not r.is_leader:
+        if self.cfg.last_access and r.last_access is not None and not r.is_leader:
             info = self.agent.neighbours.get(r.last_access)
             if (info is not None and info.layer is not None and info.layer < r.n
                     and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
@@ -156,7 +155,7 @@ class RoundPlanner:
 
         found = sorted((distance_to_goal(m), self._index_of[m])
                        for m, layer in r.known_relays().items() if layer <= r.layer)
-        return sorted(j for _, j in found[:MAX_HANDOVERS])
+        return sorted(j for _, j in found[:self.cfg.handover])
 
     def on_plan(self, msg: Plan) -> None:
         j = self._index_of[msg.robot]
@@ -231,7 +230,8 @@ class RoundPlanner:
         col = collision_conflicts(me_rank, ranks)
         # robots ranked after this one that found no feasible plan lately:
         # kept clear of too (their latest prediction), never waited for
-        distressed = [j for j in ranks if j not in col and self._in_distress(j, k)]
+        distressed = [j for j in ranks if j not in col and self._in_distress(j, k)
+                      ] if self.cfg.distress else []
         com = communication_conflicts(self._access())
         # An access robot that ranks after this one (announced layers lag a
         # routing update by half a period) waits for this robot's plan: it
@@ -281,10 +281,14 @@ class RoundPlanner:
         p, v, a = current.state(t_ready)
         # a robot setting off from rest may pick its first acceleration freely
         from_rest = self.own is None and not np.any(v) and not np.any(a)
+        cfg = self.cfg
         base = Problem(t_ready, p, v, a, np.asarray(agent.spec.goal), self.time.Tp,
-                       self.cfg.knots, params.max_speed, params.max_accel, avoid=tuple(avoid),
+                       cfg.knots, params.max_speed, params.max_accel, avoid=tuple(avoid),
                        stay_near=near_options[0], courtesy=tuple(courtesy),
-                       courtesy_cost=courtesy_cost, free_acceleration=from_rest)
+                       courtesy_cost=courtesy_cost, free_acceleration=from_rest and cfg.free_start,
+                       progress_weight=cfg.progress_weight,
+                       terminal_weights=(cfg.terminal_weight, cfg.terminal_weight / 10),
+                       lookahead=(2.0, cfg.lookahead_weight, 0.3), sidestep=cfg.sidestep)
         found = [solve(dataclasses.replace(base, stay_near=near), warm=self.own)
                  for near in near_options]
         best = min(range(len(found)), key=lambda i: (not found[i].ok, found[i].cost))
@@ -292,7 +296,7 @@ class RoundPlanner:
         # a plan that stays near a relay other than the access robot: a handover
         self._handover = near_robots[best] if sol.ok and near_robots[best] not in com else None
         status = "ok" if sol.ok else "failed"
-        if not sol.ok and near_options[0]:
+        if not sol.ok and near_options[0] and cfg.relaxed:
             # No plan keeps the robot in range: stay as close as the hard
             # constraints allow instead of drifting off on the old plan.
             relaxed = solve(dataclasses.replace(base, soft_near=True), warm=self.own)
@@ -328,7 +332,8 @@ class RoundPlanner:
         # what this robot will do if it plans no more: the plan and its
         # braking tail, so that others plan around the tail too
         prediction = agent.kinematics.trajectory[me]
-        plan = Plan(agent.id, k, prediction, distress=status in ("fallback", "braking", "failed"))
+        plan = Plan(agent.id, k, prediction,
+                    distress=cfg.distress and status in ("fallback", "braking", "failed"))
         agent.send(plan)
         for copy in range(1, self.cfg.plan_copies):
             env.timeout(copy * self.cfg.copy_gap).callbacks.append(

@@ -218,8 +218,10 @@ class RobotAgent:
         home = direct_trajectory(start, self.spec.goal, p.max_speed, p.max_accel, t0=begin)
         self.kinematics.follow(self.index, home if after is None else then(after, home))
 
-    def fail(self) -> None:
-        """Crash: stop sending, receiving and driving; brake to a halt."""
+    def fail(self, mode: str = "coast") -> None:
+        """Crash: stop sending, receiving and planning. Under ``coast`` the
+        controller follows the committed trajectory to rest; under ``brake``
+        it stops at a_max from where it is."""
         if not self.alive:
             return
         self.alive = False
@@ -230,9 +232,10 @@ class RobotAgent:
         self._published = None
         if self.table.probe is not None:
             self.table.probe()
-        p, v, _ = self.kinematics.state()
-        self.kinematics.follow(self.index, braking_trajectory(
-            p[self.index], v[self.index], self.spec.params.max_accel, self.env.now))
+        if mode == "brake":
+            p, v, _ = self.kinematics.state()
+            self.kinematics.follow(self.index, braking_trajectory(
+                p[self.index], v[self.index], self.spec.params.max_accel, self.env.now))
 
     def recover(self) -> None:
         """Come back up: rejoin routing with the stamp it had, drive on."""
@@ -253,6 +256,7 @@ class RobotAgent:
         ``depart_at``, planning rounds or the `direct` drive."""
         self.router.start(self.env.now)
         self._routed([])
+        self.announce(Tc, depart_at)
         self._beacon_period = beacon_period
         self.env.process(periodic(self.env, self.clock, beacon_period, self.send_beacon, 0.5))
         self.env.process(periodic(self.env, self.clock, Ts, self.routing_tick))
@@ -263,3 +267,10 @@ class RobotAgent:
             return
         self.planner.freeze_topology()
         yield from periodic(self.env, self.clock, Tc, self.planner.start_round)
+
+    def announce(self, Tc: float, depart_at: float) -> None:
+        """At switch-on, a planner that needs it tells its neighbours the
+        trajectory it is committed to before its first round."""
+        if self.planner is not None and hasattr(self.planner, "announce_start"):
+            first = math.ceil(self.clock.local(depart_at) / Tc - 1e-9)
+            self.planner.announce_start(first)

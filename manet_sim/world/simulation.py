@@ -19,6 +19,7 @@ from ..trace import Trace, TraceRecorder
 from .kinematics import Kinematics
 from .planning import RoundPlanner
 from .radio import Radio
+from .safe_planning import SafeRoundPlanner, delay_bound, team_leash
 from .robot import RobotAgent, RoutingTable
 
 AVAILABLE_ALGORITHMS = ALGORITHMS
@@ -77,8 +78,14 @@ def run_world(scenario: Scenario, *, probe: Callable[[float, RoutingTable], None
         agents.append(RobotAgent(env, i, r, radio, kinematics, router, table, index_of, sensed,
                                  hop_delay=rc.hop_delay))
     if scenario.algorithm != "direct":
-        for agent in agents:
-            agent.planner = RoundPlanner(agent, scenario, sensed, agents, recorder.rounds)
+        if scenario.planner.profile == "safe":
+            leash, bound = team_leash(scenario), delay_bound(scenario)
+            for agent in agents:
+                agent.planner = SafeRoundPlanner(agent, scenario, sensed, agents,
+                                                 recorder.rounds, leash, bound)
+        else:
+            for agent in agents:
+                agent.planner = RoundPlanner(agent, scenario, sensed, agents, recorder.rounds)
     for agent in agents:
         env.process(agent.run(Ts, scenario.time.beacon_period, scenario.time.Tc, depart_at=0.0))
     if scenario.events:
@@ -104,7 +111,7 @@ def _events(env: simpy.Environment, scenario: Scenario, agents: list[RobotAgent]
         yield env.timeout(max(ev.t - env.now, 0.0))
         agent = agents[index_of[ev.robot]]
         if ev.action == "fail":
-            agent.fail()
+            agent.fail(ev.mode)
         elif ev.action == "recover":
             agent.recover()
         elif ev.action == "leader_change":

@@ -1,0 +1,277 @@
+"""P_n(t_k) for the `safe` profile as a quadratic programme.
+
+The plan is a uniform cubic B-spline over [t0, t0 + Tp] with ``knots``
+segments that starts in the robot's committed state at t0 and ends at rest
+(its last three control points coincide), so every plan is a committed
+trajectory that is safe to follow to the end. Every constraint is linear in
+the free control points and exact over whole intervals (Bernstein points,
+``core.bezier``), never sampled:
+
+* speed and acceleration within inscribed polygons of the limit discs;
+* the whole plan within ``leash`` of its start (``docs/safety.md`` says why);
+* on its side of each separating line (``core.separation``) with ``margin``;
+* within the radio reach of the robot it must stay near, inside an
+  inscribed polygon (hard, or with one slack variable when ``soft_near``).
+
+The cost is the paper's |p(t0 + Tp) - goal|^2 plus ``progress`` times the
+mean squared distance to the goal over the horizon (so that moving now beats
+moving later) and a small ``smooth`` term on the accelerations; ``bias``
+adds a linear pull of the whole plan in a direction (the right-hand rule).
+
+DAQP (a dual active-set solver in C) solves it; the solution is then checked
+against every row, so a plan is accepted only if it meets them all.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bezier import mul, piece_map, polygon_normals
+from .bspline import BASIS, initial_points
+from .separation import Line
+from .trajectory import Trajectory
+
+SIDES = 16          # of the polygons inscribed in the speed, acceleration and range discs
+ROW_TOLERANCE = 1e-7  # a solution may miss a row by this much (the margins are 1000 times more)
+SOFT_WEIGHT = 100.0   # on the squared range slack of the relaxed form
+_NORMALS = polygon_normals(SIDES)
+_INNER = float(np.cos(np.pi / SIDES))
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    t0: float
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    goal: np.ndarray
+    horizon: float
+    knots: int
+    max_speed: float
+    max_accel: float
+    radius: float
+    leash: float = np.inf
+    lines: tuple = ()          # tuple of tuple[Line, ...]: one family per robot kept clear of
+    near: tuple = ()           # ((Trajectory, reach m), ...): stay within reach of these
+    soft_near: bool = False
+    margin: float = 1e-3       # m, kept from every separating line
+    range_margin: float = 0.02  # m, taken off the radio reach
+    progress: float = 0.5
+    smooth: float = 0.01
+    bias: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    ok: bool
+    trajectory: Trajectory | None
+    cost: float
+    slack: float      # m beyond the radio reach (relaxed form), 0 when hard
+    rows: int
+    status: int
+
+
+class _Rows:
+    """Collects linear rows  w_x . X_x + w_y . X_y (+ s_col * slack) <= rhs."""
+
+    def __init__(self, nfree: int, slack: bool):
+        self.f = nfree
+        self.slack = slack
+        self.blocks: list[np.ndarray] = []
+        self.rhs: list[np.ndarray] = []
+
+    def within(self, w: np.ndarray, o: np.ndarray, centre: np.ndarray, radius,
+               soft: bool = False) -> None:
+        """Points w @ X + o (w: (P, F), o: (P, 2)) inside the inscribed polygon
+        of radius ``radius`` around ``centre`` ((2,) or (P, 2))."""
+        if len(w) == 0:
+            return
+        e = _NORMALS  # (K, 2)
+        p, k = len(w), len(e)
+        rows = np.zeros((p, k, 2 * self.f + self.slack))
+        rows[:, :, :self.f] = w[:, None, :] * e[None, :, 0, None]
+        rows[:, :, self.f:2 * self.f] = w[:, None, :] * e[None, :, 1, None]
+        if soft:
+            rows[:, :, -1] = -1.0
+        rel = o - centre
+        rhs = np.asarray(radius, dtype=float)[..., None] * _INNER - (
+            rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1])
+        self._add(rows.reshape(p * k, -1), np.broadcast_to(rhs, (p, k)).reshape(-1))
+
+    def beyond(self, w: np.ndarray, o: np.ndarray, normal: np.ndarray, bound: np.ndarray) -> None:
+        """normal . (w @ X + o) >= bound, for each point."""
+        rows = np.zeros((len(w), 2 * self.f + self.slack))
+        rows[:, :self.f] = -normal[0] * w
+        rows[:, self.f:2 * self.f] = -normal[1] * w
+        self._add(rows, -(bound - (o[:, 0] * normal[0] + o[:, 1] * normal[1])))
+
+    def _add(self, rows: np.ndarray, rhs: np.ndarray) -> None:
+        keep = np.any(rows != 0.0, axis=1)  # rows no unknown moves are facts, not constraints
+        self.blocks.append(rows[keep])
+        self.rhs.append(rhs[keep])
+
+    def matrix(self) -> tuple[np.ndarray, np.ndarray]:
+        n = 2 * self.f + self.slack
+        if not self.blocks:
+            return np.zeros((0, n)), np.zeros(0)
+        return np.ascontiguousarray(np.vstack(self.blocks)), np.concatenate(self.rhs)
+
+
+def _segment_maps(pb: Problem):
+    """Per segment j: (Q_j (4, F), q_j (4, 2)), its power coefficients as a
+    map of the free points X plus the fixed part."""
+    m = pb.knots
+    h = pb.horizon / m
+    nfree = m - 2
+    g = np.zeros((m + 3, nfree))
+    for i in range(3, m):
+        g[i, i - 3] = 1.0
+    g[m:, nfree - 1] = 1.0
+    g0 = np.zeros((m + 3, 2))
+    g0[:3] = initial_points(pb.position, pb.velocity, pb.acceleration, h)
+    scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
+    maps = []
+    for j in range(m):
+        basis = scale * BASIS
+        maps.append((mul(basis, g[j:j + 4]), mul(basis, g0[j:j + 4])))
+    return h, nfree, maps
+
+
+def _pieces(pb: Problem, h: float, t_start: float, t_end: float):
+    """The parts of [t_start, t_end) within each of the plan's segments:
+    (segment, offset in it, duration)."""
+    out = []
+    for j in range(pb.knots):
+        s0, s1 = pb.t0 + j * h, pb.t0 + (j + 1) * h
+        a, b = max(s0, t_start), min(s1, t_end)
+        if b > a + 1e-12:
+            out.append((j, a - s0, b - a))
+    return out
+
+
+def _traj_points(traj: Trajectory, t_start: float, dt: float) -> np.ndarray:
+    """Bernstein points (4, 2) of ``traj`` on [t_start, t_start + dt], which
+    must lie within one of its segments (or in its rest before or after)."""
+    from .separation import _local
+    return mul(piece_map(0.0, dt), _local(traj, t_start))
+
+
+def solve(pb: Problem) -> Solution:
+    import daqp
+
+    h, nf, maps = _segment_maps(pb)
+    t_end = pb.t0 + pb.horizon
+    soft = pb.soft_near and bool(pb.near)
+    rows = _Rows(nf, soft)
+    nvar = 2 * nf + soft
+    e_end = np.zeros((1, nf))
+    e_end[0, -1] = 1.0
+    zero2 = np.zeros((1, 2))
+
+    # speed (velocity Bernstein points, degree 2) and acceleration (segment ends)
+    vel = np.array([[0.0, 1, 0, 0], [0, 1, h, 0], [0, 1, 2 * h, 3 * h * h]])
+    acc = np.array([[0.0, 0, 2, 0], [0, 0, 2, 6 * h]])
+    pos_w, pos_o = [], []
+    for q, q0 in maps:
+        rows.within(mul(vel, q), mul(vel, q0), np.zeros(2), pb.max_speed)
+        rows.within(mul(acc, q), mul(acc, q0), np.zeros(2), pb.max_accel)
+        bz = piece_map(0.0, h)
+        pos_w.append(mul(bz, q))
+        pos_o.append(mul(bz, q0))
+    pos_w, pos_o = np.vstack(pos_w), np.vstack(pos_o)
+    if np.isfinite(pb.leash):
+        rows.within(pos_w, pos_o, np.asarray(pb.position, float), pb.leash)
+
+    # separating lines
+    for family in pb.lines:
+        for ln in family:
+            lo, hi = max(ln.t0, pb.t0), ln.t1
+            if hi <= lo:
+                continue
+            for j, d, dt in _pieces(pb, h, lo, min(hi, t_end)):
+                q, q0 = maps[j]
+                bz = piece_map(d, dt)
+                c = mul(piece_map(pb.t0 + j * h + d - ln.t0, dt), ln.split)
+                rows.beyond(mul(bz, q), mul(bz, q0), ln.normal, c + pb.radius + pb.margin)
+            if hi > t_end:  # at rest at the end point from t_end on
+                a = max(lo, t_end)
+                c = ln.split[:1] if hi == np.inf else mul(piece_map(a - ln.t0, hi - a), ln.split)
+                c = np.array([c.max()])
+                rows.beyond(e_end, zero2, ln.normal, c + pb.radius + pb.margin)
+
+    # staying near (the access robot, or a relay)
+    for traj, reach in pb.near:
+        bound = max(reach - pb.range_margin, 0.0)
+        cuts = [b for b in traj.breaks.tolist() if pb.t0 < b < t_end] + [t_end]
+        t = pb.t0
+        for cut in cuts:
+            for j, d, dt in _pieces(pb, h, t, cut):
+                q, q0 = maps[j]
+                bz = piece_map(d, dt)
+                rows.within(mul(bz, q), mul(bz, q0), _traj_points(traj, pb.t0 + j * h + d, dt),
+                            bound, soft=soft)
+            t = cut
+        tail = [b for b in traj.breaks.tolist() if b > t_end] + [np.inf]
+        t = t_end
+        for cut in tail:
+            if cut == np.inf:
+                centre = traj.end_state()[0][None]
+            else:
+                centre = _traj_points(traj, t, cut - t)
+            rows.within(np.repeat(e_end, len(centre), 0), np.zeros((len(centre), 2)), centre,
+                        bound, soft=soft)
+            t = cut
+
+    # cost: 0.5 z'Hz + f'z over z = (X_x, X_y[, slack])
+    goal = np.asarray(pb.goal, float)
+    hx = np.zeros((nf, nf))
+    fx = np.zeros((nf, 2))
+    hx[-1, -1] += 2.0
+    fx[-1] += -2.0 * goal
+    npts = len(pos_w)
+    wp = pb.progress / npts
+    hx += 2 * wp * np.einsum("pi,pj->ij", pos_w, pos_w)
+    fx += 2 * wp * np.einsum("pi,pd->id", pos_w, pos_o - goal)
+    acc_w = np.vstack([mul(acc, q) for q, _ in maps])
+    acc_o = np.vstack([mul(acc, q0) for _, q0 in maps])
+    ws = pb.smooth / len(acc_w)
+    hx += 2 * ws * np.einsum("pi,pj->ij", acc_w, acc_w)
+    fx += 2 * ws * np.einsum("pi,pd->id", acc_w, acc_o)
+    fx -= np.asarray(pb.bias, float)[None, :] * pos_w.sum(0)[:, None] / npts
+    H = np.zeros((nvar, nvar))
+    H[:nf, :nf] = hx
+    H[nf:2 * nf, nf:2 * nf] = hx
+    f = np.concatenate([fx[:, 0], fx[:, 1]] + ([np.array([0.0])] if soft else []))
+    if soft:
+        H[-1, -1] = 2 * SOFT_WEIGHT
+        f[-1] = SOFT_WEIGHT
+        rows._add(np.eye(nvar)[-1:] * -1.0, np.zeros(1))  # slack >= 0
+    H += 1e-9 * np.eye(nvar)
+    A, b = rows.matrix()
+    bl = np.full(len(b), -1e30)
+    sense = np.zeros(len(b), dtype=np.int32)
+    z, fval, status, _info = daqp.solve(np.ascontiguousarray(H), f, A, b, bl, sense)
+    z = np.asarray(z, dtype=float)
+    if status < 1 or not np.all(np.isfinite(z)):
+        return Solution(False, None, np.inf, 0.0, len(b), int(status))
+    excess = float((np.einsum("ij,j->i", A, z) - b).max()) if len(b) else 0.0
+    if excess > ROW_TOLERANCE:
+        return Solution(False, None, np.inf, 0.0, len(b), int(status))
+    X = np.stack([z[:nf], z[nf:2 * nf]], axis=1)
+    control = np.zeros((pb.knots + 3, 2))
+    control[:3] = initial_points(pb.position, pb.velocity, pb.acceleration, h)
+    control[3:pb.knots] = X[:-1]
+    control[pb.knots:] = X[-1]
+    traj = _to_trajectory(control, pb.t0, h)
+    slack = float(z[-1]) if soft else 0.0
+    return Solution(True, traj, float(fval), slack, len(b), int(status))
+
+
+def _to_trajectory(control: np.ndarray, t0: float, h: float) -> Trajectory:
+    """The B-spline as a piecewise cubic (no BLAS)."""
+    m = len(control) - 3
+    scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
+    coefs = np.stack([mul(BASIS, control[j:j + 4]) for j in range(m)]) * scale
+    return Trajectory(t0 + np.arange(m + 1) * h, coefs)

@@ -1,0 +1,249 @@
+"""One planning round of the `safe` profile, as a pure function.
+
+``decide(RoundInputs) -> RoundDecision``: no clock, no radio, no SimPy. The
+world (``world/planning.py``) or a live shell gathers the inputs, calls it,
+installs the trajectory it returns at the round's commit instant and
+broadcasts it. The argument for why no two robots ever touch is in
+``docs/safety.md``; in short:
+
+* every committed trajectory ends at rest and stays within ``leash`` of its
+  start;
+* in round k a robot may switch only to a plan that lies on its side of the
+  separating lines it computes with each neighbour from the two committed
+  trajectories of round k - 1, which both robots hold (``core.separation``);
+* a robot that lacks a neighbour's round-(k - 1) trajectory although that
+  neighbour should have been heard (it was predicted in radio range, or is
+  sensed) keeps its own committed trajectory (``blocked``);
+* a neighbour silent for ``frozen_after`` rounds while it should be heard
+  has crashed (under the model's radio) and follows its last committed
+  trajectory to rest (``coast``): it is kept clear of with the whole margin.
+
+The routing view enters only through ``near`` (stay within radio reach of
+the access robot or a relay): connectivity, not safety.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from .corridor import Problem, Solution, solve
+from .separation import Line, canonical
+from .trajectory import Trajectory
+
+Status = Literal["ok", "relaxed", "kept", "blocked"]
+THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
+
+
+@dataclass(frozen=True)
+class SafeConfig:
+    horizon: float
+    knots: int
+    leash: float          # m; see docs/safety.md
+    margin: float = 1e-3  # m kept from every line (at least THRESHOLD / 2)
+    progress: float = 0.5
+    relaxed: bool = True  # a plan that cannot stay in range may stay as close as it can
+    right_hand: float = 0.3  # pull to the right when a neighbour blocks the way (0: off)
+    frozen_after: int = 4    # rounds of silence before a neighbour counts as crashed
+    carrot: float = 3.0      # m; the cost aims at most this far along the way to the goal
+    yield_gap: float = 0.3   # m; a robot ranked after a neighbour this close to it gives way
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """What this robot holds of one teammate."""
+
+    index: int
+    radius: float
+    comm_range: float
+    previous: Trajectory | None   # its committed trajectory of round k - 1, if heard
+    latest: Trajectory | None     # the newest one heard (any round), if any
+    latest_round: int | None
+    expected: bool                # it should have been heard this round (in range or sensed)
+    sensed: tuple | None = None   # (position, velocity) if the sensors see it
+    before_me: bool = True        # it plans first by Algorithm 3, as far as this robot knows
+
+
+@dataclass(frozen=True)
+class RoundInputs:
+    me: int
+    round: int
+    t_commit: float
+    committed: Trajectory         # own committed trajectory (round k - 1)
+    goal: np.ndarray
+    radius: float
+    max_speed: float
+    max_accel: float
+    neighbours: tuple[Neighbour, ...]
+    near: tuple = ()              # ((robot, Trajectory, reach), ...): options, the access robot first
+    config: SafeConfig | None = None
+
+
+@dataclass(frozen=True)
+class RoundDecision:
+    status: Status
+    trajectory: Trajectory        # what to follow from t_commit (the committed one when kept)
+    near: int | None = None       # the robot the plan stays in range of
+    avoided: tuple = ()           # robots with a separating line
+    frozen: tuple = ()            # robots taken as crashed
+    blocked_by: tuple = ()        # robots whose missing plan kept this one
+    unseparable: tuple = ()       # robots too close to draw a line (kept)
+    solves: int = 0
+    slack: float = 0.0
+    rows: int = 0
+
+
+def _could_meet(own_start: np.ndarray, leash: float, other: Trajectory, t: float,
+                reach: float) -> bool:
+    """Can a plan within ``leash`` of ``own_start`` come within ``reach`` of
+    ``other`` from t on, or of any plan the other robot may switch to next
+    (which starts on ``other`` one round later and keeps within the leash)?"""
+    ts = np.concatenate([[t], other.breaks[other.breaks > t], [other.t_end]])
+    ts = np.linspace(ts.min(), max(ts.max(), t), 24)
+    p = other.sample(ts)[0]
+    d = np.hypot(p[:, 0] - own_start[0], p[:, 1] - own_start[1]).min()
+    # the sample grid can miss the closest point by at most u * dt; be generous
+    return bool(d <= 2 * leash + reach + 0.5)
+
+
+def _frozen_lines(me: int, own: Trajectory, other: Trajectory, r_me: float, r_other: float,
+                  start: float) -> list[Line] | None:
+    """Lines against a robot that will not plan again: the whole gap is ours."""
+    found = canonical(me, -1, own, other, r_me, r_other, start, THRESHOLD)
+    if found is None:
+        return None
+    out = []
+    for ln in found:
+        # move the split to the other robot's edge: n . x >= n . B + r_other - r_me + ...
+        # split = (n.(A+B) + r_o - r_m)/2 ; shifting by (n.(A-B) - r_m - r_o)/2 would use
+        # the other's motion; as it is fixed we keep the split but it is conservative
+        out.append(ln)
+    return out
+
+
+def decide(inp: RoundInputs) -> RoundDecision:
+    cfg = inp.config
+    t0 = inp.t_commit
+    own = inp.committed
+    p0, v0, a0 = own.state(t0)
+    families, avoided, frozen, blocked, unseparable = [], [], [], [], []
+    blocking_ahead = []
+    for nb in inp.neighbours:
+        reach = inp.radius + nb.radius
+        if nb.previous is not None:
+            if not _could_meet(p0, cfg.leash, nb.previous, t0, reach):
+                continue
+            found = canonical(inp.me, nb.index, own, nb.previous, inp.radius, nb.radius, t0,
+                              THRESHOLD)
+            if found is None:
+                unseparable.append(nb.index)
+                continue
+            families.append(tuple(found))
+            avoided.append(nb.index)
+            blocking_ahead.append(nb.previous.state(t0)[0])
+            continue
+        if not nb.expected:
+            continue  # out of radio range: the leash keeps it out of reach (docs/safety.md)
+        silent = (inp.round - 1 - nb.latest_round) if nb.latest_round is not None else None
+        if nb.latest is not None and silent is not None and silent >= cfg.frozen_after:
+            found = canonical(inp.me, nb.index, own, nb.latest, inp.radius, nb.radius, t0,
+                              THRESHOLD)
+            if found is None:
+                unseparable.append(nb.index)
+                continue
+            families.append(tuple(found))
+            frozen.append(nb.index)
+            blocking_ahead.append(nb.latest.state(t0)[0])
+            continue
+        if nb.latest is None and nb.sensed is not None and silent is None:
+            pos, vel = nb.sensed
+            if np.hypot(*vel) == 0.0:  # never heard, standing still: an obstacle
+                from .trajectory import resting
+                found = canonical(inp.me, nb.index, own, resting(pos, t0 - 1.0), inp.radius,
+                                  nb.radius, t0, THRESHOLD)
+                if found is not None:
+                    families.append(tuple(found))
+                    frozen.append(nb.index)
+                    continue
+        blocked.append(nb.index)
+    if blocked or unseparable:
+        return RoundDecision("blocked", own, avoided=tuple(avoided), frozen=tuple(frozen),
+                             blocked_by=tuple(blocked), unseparable=tuple(unseparable))
+
+    target, bias = _aim(inp, p0, t0, blocking_ahead)
+    base = Problem(t0, p0, v0, a0, target, cfg.horizon, cfg.knots, inp.max_speed, inp.max_accel,
+                   inp.radius, leash=cfg.leash, lines=tuple(families), margin=cfg.margin,
+                   progress=cfg.progress, bias=bias)
+    options = [(robot, ((traj, reach),)) for robot, traj, reach in inp.near] or [(None, ())]
+    best: tuple[Solution, int | None] | None = None
+    solves = 0
+    rows = 0
+    for robot, near in options:
+        sol = solve(_with(base, near=near))
+        solves += 1
+        rows += sol.rows
+        if sol.ok and (best is None or sol.cost < best[0].cost):
+            best = (sol, robot)
+    if best is not None:
+        return RoundDecision("ok", best[0].trajectory, near=best[1], avoided=tuple(avoided),
+                             frozen=tuple(frozen), solves=solves, rows=rows)
+    if cfg.relaxed and inp.near:
+        robot, traj, reach = inp.near[0]
+        sol = solve(_with(base, near=((traj, reach),), soft_near=True))
+        solves += 1
+        rows += sol.rows
+        if sol.ok:
+            return RoundDecision("relaxed", sol.trajectory, near=robot, avoided=tuple(avoided),
+                                 frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows)
+    return RoundDecision("kept", own, avoided=tuple(avoided), frozen=tuple(frozen),
+                         solves=solves, rows=rows)
+
+
+def _aim(inp: RoundInputs, p0: np.ndarray, t0: float, ahead: list) -> tuple[np.ndarray, np.ndarray]:
+    """Where the cost aims, and the right-hand pull.
+
+    The aim is the goal, or a point at most ``carrot`` along the way to it
+    (so that the pull towards the goal does not grow with its distance).
+    Two tie-breaking rules (docs/safety.md) keep symmetric meetings from
+    ending in a stand-off; neither touches a constraint, so safety does not
+    depend on them:
+
+    * a robot that a neighbour ranked before it (Algorithm 3) comes within
+      ``yield_gap`` of, ahead of it or beside it, aims only a little way
+      ahead: it gives way, the other passes, and the separating line turns;
+    * a robot with a neighbour ahead on its way pulls to its right, so two
+      robots meeting head-on both step aside the same way.
+    """
+    cfg = inp.config
+    goal = np.asarray(inp.goal, float)
+    gap = goal - p0
+    dist = float(np.hypot(*gap))
+    if dist < 1e-9:
+        return goal, np.zeros(2)
+    head = gap / dist
+    carrot = min(dist, cfg.carrot)
+    bias = np.zeros(2)
+    for nb in inp.neighbours:
+        traj = nb.previous
+        if traj is None or not nb.before_me:
+            continue
+        q = traj.state(t0)[0]
+        rel = q - p0
+        d = float(np.hypot(*rel))
+        if d - inp.radius - nb.radius < cfg.yield_gap and float(rel @ head) > -0.2 * d:
+            carrot = min(carrot, 0.2)
+    if cfg.right_hand > 0:
+        for q in ahead:
+            rel = np.asarray(q) - p0
+            d = float(np.hypot(*rel))
+            if 1e-9 < d < 1.5 and float(rel @ head) > 0.5 * d:
+                bias = cfg.right_hand * 2 * cfg.carrot * np.array([head[1], -head[0]])
+                break
+    return p0 + carrot * head, bias
+
+
+def _with(pb: Problem, **changes) -> Problem:
+    import dataclasses
+    return dataclasses.replace(pb, **changes)

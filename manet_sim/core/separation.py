@@ -1,0 +1,120 @@
+"""Time-varying separating lines between two committed trajectories.
+
+Two robots that both hold the same pair of committed trajectories (A of
+robot a, B of robot b) compute, from those alone, the same family of lines:
+on each interval of the union of A's and B's breakpoints, a unit normal n
+and a split c(t) (a cubic), such that
+
+    n . A(t) - r_a >= c(t) + g(t)   and   c(t) - g(t) >= n . B(t) + r_b
+
+with g(t) >= 0 the half slack. Robot a then keeps any new plan x_a with
+n . x_a(t) >= c(t) + r_a + margin, robot b any x_b with
+n . x_b(t) <= c(t) - r_b - margin: the two new plans are at least
+r_a + r_b + 2 margin apart at every instant, whatever either robot chose,
+and a robot that keeps its committed trajectory still satisfies the other's
+line. The normal comes from the point of the convex hull of the relative
+trajectory's Bernstein points nearest the origin, so the committed pair
+always satisfies its own lines (the relative curve lies in that hull).
+
+Both robots must compute bit-identical lines: the pair is always handled in
+one order (``canonical``), and the arithmetic avoids BLAS (``core.bezier``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bezier import bernstein, closest_to_origin
+from .trajectory import Trajectory
+
+MAX_SPLITS = 5  # halvings of an interval whose hull comes too close
+
+
+@dataclass(frozen=True)
+class Line:
+    """Robot a's side on [t0, t1): n . x(t) >= c(t) + r_a, with c given by its
+    power coefficients in t - t0 (t1 may be inf: then c is constant)."""
+
+    t0: float
+    t1: float
+    normal: np.ndarray   # (2,)
+    split: np.ndarray    # (4,) power coefficients of c(t)
+
+
+def _local(traj: Trajectory, t0: float) -> np.ndarray:
+    """The power coefficients (4, 2) of ``traj`` on the piece starting at t0,
+    in time since t0 (rest before the start and after the end)."""
+    if t0 >= traj.t_end:
+        c = np.zeros((4, 2))
+        c[0] = traj.end_state()[0]
+        return c
+    if t0 < traj.t_start:
+        c = np.zeros((4, 2))
+        c[0] = traj.coefs[0, 0]
+        return c
+    i = int(np.searchsorted(traj.breaks, t0, side="right")) - 1
+    seg_start = float(traj.breaks[i])
+    d = t0 - seg_start
+    c = traj.coefs[i]
+    return np.stack([c[0] + d * (c[1] + d * (c[2] + d * c[3])),
+                     c[1] + d * (2 * c[2] + 3 * d * c[3]),
+                     c[2] + 3 * d * c[3],
+                     c[3]])
+
+
+def grid(a: Trajectory, b: Trajectory, start: float) -> list[float]:
+    """Breakpoints of a and b after ``start``, with ``start`` first."""
+    ts = np.concatenate([a.breaks, b.breaks])
+    ts = np.unique(ts[ts > start])
+    return [float(start)] + ts.tolist()
+
+
+def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
+          threshold: float) -> list[Line] | None:
+    """Robot a's lines against robot b from ``start`` on, or None when on
+    some interval the committed pair comes closer than r_a + r_b + threshold
+    even after MAX_SPLITS halvings (then neither robot may switch)."""
+    need = r_a + r_b + threshold
+    ts = grid(a, b, start)
+    out: list[Line] = []
+    for k, t0 in enumerate(ts):
+        t1 = ts[k + 1] if k + 1 < len(ts) else np.inf
+        stack = [(t0, t1, 0)]
+        while stack:
+            u0, u1, depth = stack.pop()
+            rel = _local(a, u0) - _local(b, u0)
+            pts = rel[:1] if u1 == np.inf else bernstein(rel, 0.0, u1 - u0)
+            z = closest_to_origin(pts)
+            dist = float(np.hypot(z[0], z[1]))
+            if dist < need:
+                if u1 == np.inf or depth >= MAX_SPLITS:
+                    return None
+                mid = 0.5 * (u0 + u1)
+                stack += [(mid, u1, depth + 1), (u0, mid, depth + 1)]
+                continue
+            n = z / dist
+            both = _local(a, u0) + _local(b, u0)
+            split = (both[:, 0] * n[0] + both[:, 1] * n[1]) * 0.5
+            split[0] += 0.5 * (r_b - r_a)
+            if u1 == np.inf:
+                split[1:] = 0.0
+            out.append(Line(u0, u1, n, split))
+    out.sort(key=lambda ln: ln.t0)
+    return out
+
+
+def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
+              r_other: float, start: float, threshold: float) -> list[Line] | None:
+    """``lines`` for robot ``me`` against ``other``, always computed with the
+    lower index first so that both robots get the same numbers, then turned
+    to ``me``'s side."""
+    if me < other:
+        return lines(own, theirs, r_me, r_other, start, threshold)
+    found = lines(theirs, own, r_other, r_me, start, threshold)
+    if found is None:
+        return None
+    # b's side of a's line n . x >= c + r_a is n . x <= c - r_b, that is
+    # (-n) . x >= (-c) + r_b: the same form with the normal and split negated
+    return [Line(ln.t0, ln.t1, -ln.normal, -ln.split) for ln in found]

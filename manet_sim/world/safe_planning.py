@@ -1,0 +1,306 @@
+"""The SimPy shell of the `safe` planner: wait, call the kernel, commit, send.
+
+Round k of robot n (local time t_k = k Tc, commit instant T_k = t_k + S with
+S = ``wait_fraction`` Tc) runs in four steps:
+
+1. At t_k it broadcasts its committed trajectory (the one of round k - 1)
+   once more: the *mid copy*. Together with the first copy of each plan,
+   it bounds how far two robots that hear nothing of each other can be
+   apart (docs/safety.md).
+2. It waits until t_k + ``delay_bound`` (so that every mid copy sent at t_k
+   has arrived) and, at most until T_k less ``compute_time``, for the
+   round-k PLAN of the robot whose range it must keep (its access robot
+   under `adaptive`, the first tree's under `fixed-topology`, none under
+   `collision-only`) when that robot plans before it (Algorithm 3).
+3. It reads its routing view then (not at t_k: this round's SYNC has
+   arrived by now) and hands what it holds to ``core.safe_round.decide``.
+   After ``compute_time`` it broadcasts the decision as its round-k PLAN.
+4. At T_k it switches to the decided trajectory.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import simpy
+
+from ..core.messages import Plan
+from ..core.ordering import Rank
+from ..core.safe_round import THRESHOLD, Neighbour, RoundInputs, SafeConfig, decide
+from ..core.trajectory import Trajectory, resting
+from ..trace import RoundLog
+
+KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
+
+
+def delay_bound(scenario) -> float:
+    """The longest a message can take under the scenario's delay and jitter
+    models (for exponential jitter, the mean times JITTER_TAIL: a message
+    later than that counts as lost, docs/safety.md)."""
+    from ..scenario.model import ConstantDelay, DistanceDelay, ExponentialJitter, UniformDelay, \
+        UniformJitter
+    r = scenario.radio
+    reach = max(rb.params.comm_range for rb in scenario.robots)
+    d = r.delay
+    base = (d.value if isinstance(d, ConstantDelay) else d.high if isinstance(d, UniformDelay)
+            else d.base + d.per_meter * reach if isinstance(d, DistanceDelay) else 0.0)
+    j = r.jitter
+    extra = (j.max if isinstance(j, UniformJitter) else JITTER_TAIL * j.mean
+             if isinstance(j, ExponentialJitter) else 0.0)
+    return base + extra + scenario.routing.hop_delay
+
+
+JITTER_TAIL = 5.0  # exponential jitter beyond this many means is taken as a loss
+
+
+def team_leash(scenario) -> float:
+    """The largest leash for which docs/safety.md's argument holds: two
+    robots that heard neither copy of each other's last plan were out of
+    radio range at the mid copy, and every plan either follows in the next
+    round starts within u_max max(S, Tc - S) (plus the clock skew) of where
+    that robot was then, and keeps within the leash of its start."""
+    robots = scenario.robots
+    if scenario.planner.leash > 0:
+        return scenario.planner.leash
+    if len(robots) < 2:
+        return np.inf
+    rbar = min(r.params.comm_range for r in robots)
+    radii = sorted(r.params.radius for r in robots)
+    rsum = radii[-1] + radii[-2]
+    u = max(r.params.max_speed for r in robots)
+    offsets = [r.params.clock_offset for r in robots]
+    drift = max(abs(r.params.clock_drift) for r in robots)
+    skew = (max(offsets) - min(offsets)) + 2 * drift * scenario.time.t_max
+    tc = scenario.time.Tc
+    s = scenario.planner.wait_fraction * tc
+    leash = (rbar - rsum - u * (2 * max(s, tc - s) + skew) - THRESHOLD) / 2
+    return max(leash, MIN_LEASH)
+
+
+MIN_LEASH = 0.05  # m; below this the radio is too short for the guarantee (docs/safety.md)
+
+
+class SafeRoundPlanner:
+    def __init__(self, agent, scenario, sensed, team, log: RoundLog, leash: float,
+                 delay: float):
+        self.agent = agent
+        self.env: simpy.Environment = agent.env
+        self.algorithm = scenario.algorithm
+        self.time = scenario.time
+        self.cfg = scenario.planner
+        self.team = team
+        self._sensed = sensed
+        self.log = log
+        self.config = SafeConfig(horizon=self.time.Tp, knots=self.cfg.knots, leash=leash,
+                                 relaxed=self.cfg.relaxed, right_hand=self.cfg.right_hand,
+                                 progress=self.cfg.progress_weight,
+                                 frozen_after=self.cfg.frozen_after)
+        self.commit_offset = self.cfg.wait_fraction * self.time.Tc
+        self.delay_bound = delay
+        self.plans: dict[int, dict[int, Trajectory]] = {}  # robot -> round -> trajectory
+        self.latest: dict[int, int] = {}  # robot -> newest round heard
+        self.fixed_access: int | None = None
+        self.fixed_layer: int | None = None
+        self._waiting: tuple | None = None
+        self._index_of = {a.id: a.index for a in team}
+        self.round_k: int | None = None
+        self._positions: dict[int, np.ndarray] = {}  # round -> own position at its commit
+
+    # --- what the robot announces ---------------------------------------------
+
+    def freeze_topology(self) -> None:
+        r = self.agent.router
+        self.fixed_layer = r.layer
+        self.fixed_access = None if r.access is None else self._index_of[r.access]
+
+    def announced_layer(self) -> int:
+        if self.algorithm == "fixed-topology" and self.fixed_layer is not None:
+            return self.fixed_layer
+        return self.agent.router.layer
+
+    def announce_start(self, k: int) -> None:
+        """The committed trajectory before the first round: at rest at the start."""
+        me = self.agent.index
+        traj = self.agent.kinematics.trajectory[me]
+        self.agent.send(Plan(self.agent.id, k - 1, traj))
+
+    # --- the radio ---------------------------------------------------------------
+
+    def on_plan(self, msg: Plan) -> None:
+        j = self._index_of[msg.robot]
+        rounds = self.plans.setdefault(j, {})
+        rounds[msg.round] = msg.trajectory
+        if len(rounds) > KEEP_ROUNDS:
+            del rounds[min(rounds)]
+        self.latest[j] = max(msg.round, self.latest.get(j, msg.round))
+        if self._waiting is not None:
+            k, j_wait, event = self._waiting
+            if msg.round == k and j == j_wait and not event.triggered:
+                event.succeed()
+
+    # --- the rounds --------------------------------------------------------------
+
+    def start_round(self, k: int) -> None:
+        if self.agent.alive:
+            self.env.process(self._round(k))
+
+    def _access(self) -> int | None:
+        if self.algorithm == "collision-only":
+            return None
+        if self.algorithm == "fixed-topology":
+            return self.fixed_access
+        r = self.agent.router
+        if r.access is not None and r.connected:
+            return self._index_of[r.access]
+        if self.cfg.last_access and r.last_access is not None and not r.is_leader:
+            info = self.agent.neighbours.get(r.last_access)
+            if (info is not None and info.layer is not None and info.layer < r.n
+                    and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
+                return self._index_of[r.last_access]
+        return None
+
+    def _plans_before_me(self, j: int) -> bool:
+        """Robot j plans before this one (Algorithm 3), as far as this robot
+        can tell: a robot whose beacon it has not heard lately counts as
+        planning first, so two robots never both think they go first."""
+        info = self.agent.neighbours.get(self.team[j].id)
+        if info is None or info.layer is None or \
+                self.env.now - info.heard_at > 2 * self.time.beacon_period:
+            return True
+        mine = Rank.of(self.agent.id, *self.agent.announced)
+        return Rank.of(self.team[j].id, info.layer, info.neighbours) < mine
+
+    def _relays(self, access: int | None) -> list[int]:
+        r = self.agent.router
+        if self.algorithm != "adaptive" or access is None or not r.connected or \
+                self.cfg.handover <= 0:
+            return []
+        goal = np.asarray(self.agent.spec.goal)
+
+        def distance_to_goal(m):
+            info = self.agent.neighbours.get(m)
+            return np.inf if info is None or info.position is None else float(
+                np.hypot(*(np.asarray(info.position) - goal)))
+
+        found = sorted((distance_to_goal(m), self._index_of[m])
+                       for m, layer in r.known_relays().items()
+                       if layer <= r.layer and self._index_of[m] != access)
+        return [j for _, j in found[:self.cfg.handover]]
+
+    def _newest(self, j: int, k: int) -> Trajectory | None:
+        """Robot j's plan of round k if heard, else its newest older one."""
+        rounds = self.plans.get(j)
+        if not rounds:
+            return None
+        if k in rounds:
+            return rounds[k]
+        older = [r for r in rounds if r < k]
+        return rounds[max(older)] if older else None
+
+    def _round(self, k: int):
+        agent, env = self.agent, self.env
+        me = agent.index
+        t_start = env.now
+        self.round_k = k
+        own = agent.kinematics.trajectory[me]
+        agent.send(Plan(agent.id, k - 1, own))  # the mid copy
+        t_commit = agent.clock.sim_time(agent.clock.local(t_start) + self.commit_offset)
+        deadline = t_commit - self.cfg.compute_time
+        earliest = min(t_start + self.delay_bound, deadline)
+        self._positions[k] = (own.state(earliest)[0], own.state(t_commit)[0])
+        for old in [r for r in self._positions if r < k - 4 * self.cfg.frozen_after]:
+            del self._positions[old]
+        if earliest > env.now:
+            yield env.timeout(earliest - env.now)
+        access = self._access()
+        waited = 0
+        if access is not None and self._plans_before_me(access) and \
+                k not in self.plans.get(access, {}) and deadline > env.now:
+            waited = 1
+            event = env.event()
+            self._waiting = (k, access, event)
+            yield env.any_of([event, env.timeout(deadline - env.now)])
+            self._waiting = None
+        if not agent.alive:
+            return
+        access = self._access()  # the routing view now, after this round's SYNC
+        missing = int(access is not None and waited and k not in self.plans.get(access, {}))
+        inputs = self._inputs(k, t_commit, access)
+        started = time.perf_counter()
+        decision = decide(inputs)
+        seconds = time.perf_counter() - started
+        if self.cfg.compute_time > 0:
+            yield env.timeout(self.cfg.compute_time)
+            if not agent.alive:
+                return
+        plan = Plan(agent.id, k, decision.trajectory)
+        agent.send(plan)
+        for copy in range(1, self.cfg.plan_copies):
+            env.timeout(copy * self.cfg.copy_gap).callbacks.append(
+                lambda _, plan=plan: agent.send(plan))
+        if t_commit > env.now:
+            yield env.timeout(t_commit - env.now)
+        if not agent.alive:
+            return
+        if decision.trajectory is not agent.kinematics.trajectory[me]:
+            agent.kinematics.follow(me, decision.trajectory)
+        self.log.record(me, k, t_start, t_commit, decision.status, waited, missing, seconds,
+                        decision.solves, decision.slack, len(decision.avoided),
+                        int(decision.near is not None))
+
+    def _should_have_heard(self, j: int, latest: Trajectory, missed: int, t_commit: float,
+                           k: int) -> bool:
+        """Robot j followed ``latest`` until the commit instant of round
+        ``missed``, so where it was while it sent that round's PLAN is known
+        exactly; had it been in range all that while, the PLAN would have
+        come (under the model's radio: it has crashed)."""
+        window = self._positions.get(missed)
+        if window is None:
+            return False
+        shift = (k - missed) * self.time.Tc
+        t_early = t_commit - shift - (self.commit_offset - min(self.delay_bound,
+                                                                self.commit_offset))
+        reach = min(self.agent.spec.params.comm_range, self.team[j].spec.params.comm_range)
+        for t, here in zip((t_early, t_commit - shift), window):
+            q = latest.state(t)[0]
+            if float(np.hypot(*(q - here))) > reach - 1e-6:
+                return False
+        return True
+
+    def _inputs(self, k: int, t_commit: float, access: int | None) -> RoundInputs:
+        agent = self.agent
+        me = agent.index
+        params = agent.spec.params
+        own = agent.kinematics.trajectory[me]
+        p, v, _ = agent.kinematics.state()
+        sensed = set(self._sensed(me).tolist())
+        Tc = self.time.Tc
+        neighbours = []
+        for j in set(self.plans) | sensed:
+            if j == me:
+                continue
+            other = self.team[j].spec.params
+            rounds = self.plans.get(j, {})
+            previous = rounds.get(k - 1)
+            latest_round = self.latest.get(j)
+            latest = rounds.get(latest_round) if latest_round is not None else None
+            expected = j in sensed
+            if not expected and latest is not None and previous is None:
+                expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
+            neighbours.append(Neighbour(
+                j, other.radius, other.comm_range, previous, latest, latest_round, expected,
+                (p[j].copy(), v[j].copy()) if j in sensed else None, self._plans_before_me(j)))
+        near = []
+        if access is not None:
+            for j in [access] + self._relays(access):
+                traj = self._newest(j, k)
+                if traj is None and j in sensed:
+                    traj = resting(p[j], t_commit)
+                if traj is not None:
+                    reach = min(params.comm_range, self.team[j].spec.params.comm_range)
+                    near.append((j, traj, reach))
+        return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
+                           params.radius, params.max_speed, params.max_accel,
+                           tuple(sorted(neighbours, key=lambda nb: nb.index)), tuple(near),
+                           self.config)
