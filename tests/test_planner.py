@@ -277,3 +277,55 @@ def test_the_courtesy_option_bends_the_leaders_path_and_keeps_scenario_1_safe():
     kind, summary = leader_offset(10.0)
     assert plain < 0.005 and kind > 0.015  # m off its straight line: about 0 and 0.023
     assert summary["feasible"] and summary["collisions"] == 0
+
+
+# --- who plans first, when beacons are lost ----------------------------------------
+
+
+@given(st.integers(0, 3), st.integers(0, 3), st.integers(0, 5), st.integers(0, 5),
+       st.booleans(), st.booleans())
+def test_two_robots_never_both_plan_first(layer_a, layer_b, nb_a, nb_b, a_heard_b, b_heard_a):
+    from manet_sim.core.ordering import plans_before
+    ra, rb = Rank.of(1, layer_a, nb_a), Rank.of(2, layer_b, nb_b)
+    a_first = not plans_before(ra, rb if a_heard_b else None)
+    b_first = not plans_before(rb, ra if b_heard_a else None)
+    assert not (a_first and b_first)
+
+
+def _first_pairs(scenario, naive=False, monkeypatch=None):
+    """(round, robot, other) for every time a robot judged it plans before a
+    neighbour in range, over a whole run."""
+    import manet_sim.world.safe_planning as sp
+    seen = set()
+    original = sp.SafeRoundPlanner._plans_before_me
+
+    def spy(self, j):
+        if naive:  # the latest announcement heard, whatever its beacon number
+            info = self.agent.neighbours.get(self.team[j].id)
+            before = info is not None and info.layer is not None and \
+                Rank.of(self.team[j].id, info.layer, info.neighbours) < \
+                Rank.of(self.agent.id, *self.agent.announced)
+        else:
+            before = original(self, j)
+        if not before:
+            seen.add((self.round_k, self.agent.index, j))
+        return before
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_plans_before_me", spy)
+    manet_sim.simulate(scenario)
+    monkeypatch.undo()
+    return seen
+
+
+def test_under_beacon_loss_two_robots_never_both_plan_first(monkeypatch):
+    """With 30 % loss robots hold different, stale announcements of each
+    other. Ranking on the latest announcement heard lets two robots both
+    plan first; ranking on the same beacon number never does."""
+    base = manet_sim.load_scenario(PAPER_4.parent / "paper-16-robots.yaml")
+    lossy = dataclasses.replace(base, radio=dataclasses.replace(base.radio, loss=0.3),
+                                time=dataclasses.replace(base.time, t_max=8.0))
+
+    def both_first(seen):
+        return {(k, a, b) for k, a, b in seen if (k, b, a) in seen}
+
+    assert both_first(_first_pairs(lossy, naive=True, monkeypatch=monkeypatch))
+    assert not both_first(_first_pairs(lossy, monkeypatch=monkeypatch))

@@ -60,6 +60,7 @@ class NeighbourInfo:
     layer: int | None
     neighbours: int
     position: tuple[float, float] | None
+    seq: int = -1  # the beacon's number
 
 
 class RoutingTable:
@@ -107,6 +108,8 @@ class RobotAgent:
         self.neighbours: dict[RobotId, NeighbourInfo] = {}
         self.planner = None  # a world.planning.RoundPlanner for the planning algorithms
         self.announced: tuple[int, int] = (router.layer, 0)  # (layer, neighbours) last beaconed
+        self.announced_at: dict[int, tuple[int, int]] = {}  # beacon number -> what it said
+        self.beacons: dict[RobotId, dict[int, NeighbourInfo]] = {}  # the last few, by number
         self._armed: float | None = None  # when the pending timer fires
         self._published: tuple | None = None  # the row last written to the table
         self._beacon_period = np.inf  # set by run()
@@ -121,8 +124,12 @@ class RobotAgent:
     def _on_beacon(self, beacon: Beacon) -> None:
         if not self.alive:
             return
-        self.neighbours[beacon.robot] = NeighbourInfo(self.env.now, beacon.layer,
-                                                      beacon.neighbours, beacon.position)
+        info = NeighbourInfo(self.env.now, beacon.layer, beacon.neighbours, beacon.position,
+                             beacon.seq)
+        self.neighbours[beacon.robot] = info
+        by_seq = self.beacons.setdefault(beacon.robot, {})
+        by_seq[beacon.seq] = info
+        by_seq.pop(beacon.seq - 3, None)
 
     def _on_plan(self, plan: Plan) -> None:
         if self.alive and self.planner is not None:
@@ -133,6 +140,8 @@ class RobotAgent:
             return
         layer = self.planner.announced_layer() if self.planner else self.router.layer
         self.announced = (layer, len(self._sensed(self.index)))
+        self.announced_at[k] = self.announced
+        self.announced_at.pop(k - 3, None)
         p = self.kinematics.positions()[self.index]
         self.send(Beacon(self.id, k, layer, self.announced[1], (float(p[0]), float(p[1]))))
 

@@ -26,7 +26,7 @@ import numpy as np
 import simpy
 
 from ..core.messages import Plan
-from ..core.ordering import Rank
+from ..core.ordering import Rank, plans_before
 from ..core.safe_round import THRESHOLD, Neighbour, RoundInputs, SafeConfig, decide
 from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
@@ -106,6 +106,7 @@ class SafeRoundPlanner:
         self._index_of = {a.id: a.index for a in team}
         self.round_k: int | None = None
         self._positions: dict[int, np.ndarray] = {}  # round -> own position at its commit
+        self._round_seq: int | None = None
 
     # --- what the robot announces ---------------------------------------------
 
@@ -161,15 +162,19 @@ class SafeRoundPlanner:
         return None
 
     def _plans_before_me(self, j: int) -> bool:
-        """Robot j plans before this one (Algorithm 3), as far as this robot
-        can tell: a robot whose beacon it has not heard lately counts as
-        planning first, so two robots never both think they go first."""
-        info = self.agent.neighbours.get(self.team[j].id)
-        if info is None or info.layer is None or \
-                self.env.now - info.heard_at > 2 * self.time.beacon_period:
+        """Robot j plans before this one (Algorithm 3): compared on both
+        robots' announcements in the latest beacon before this round, and
+        taken to plan first when this robot has not heard that beacon of j
+        (``core.ordering.plans_before``)."""
+        seq = self._round_seq
+        if seq is None or seq not in self.agent.announced_at:
             return True
-        mine = Rank.of(self.agent.id, *self.agent.announced)
-        return Rank.of(self.team[j].id, info.layer, info.neighbours) < mine
+        mine = Rank.of(self.agent.id, *self.agent.announced_at[seq])
+        info = self.agent.beacons.get(self.team[j].id, {}).get(seq)
+        other = None
+        if info is not None and info.layer is not None:
+            other = Rank.of(self.team[j].id, info.layer, info.neighbours)
+        return plans_before(mine, other)
 
     def _relays(self, access: int | None) -> list[int]:
         r = self.agent.router
@@ -203,6 +208,7 @@ class SafeRoundPlanner:
         me = agent.index
         t_start = env.now
         self.round_k = k
+        self._round_seq = max(agent.announced_at, default=None)  # the beacon this round ranks on
         own = agent.kinematics.trajectory[me]
         agent.send(Plan(agent.id, k - 1, own))  # the mid copy
         t_commit = agent.clock.sim_time(agent.clock.local(t_start) + self.commit_offset)

@@ -1,0 +1,61 @@
+"""The safety guarantee of docs/safety.md, tested on random teams.
+
+Random teams of 2 to 6 robots with random starts and goals, delays and
+loss: no two robots ever come closer than R_i + R_j. The check runs at
+every sample of the trace, 10 ms apart. A dip between two samples is not
+seen: at most 2 u_max (10 ms) / 2 = 1 cm for two robots passing at full
+speed; the argument of docs/safety.md covers every instant, the test the
+samples.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import manet_sim
+
+RADIUS = 0.15
+
+
+CELL = 0.6  # m; one robot per cell, jittered by at most JITTER: starts 0.4 m apart or more
+JITTER = 0.1
+
+
+def _points(draw, n, cells):
+    chosen = draw(st.lists(st.integers(0, cells * cells - 1), min_size=n, max_size=n,
+                           unique=True))
+    jitter = draw(st.lists(st.floats(-JITTER, JITTER), min_size=2 * n, max_size=2 * n))
+    return [((c % cells) * CELL + jitter[2 * k], (c // cells) * CELL + jitter[2 * k + 1])
+            for k, c in enumerate(chosen)]
+
+
+@st.composite
+def teams(draw):
+    n = draw(st.integers(2, 6))
+    cells = draw(st.integers(3, 8))
+    starts, goals = _points(draw, n, cells), _points(draw, n, cells)
+    high = draw(st.floats(0.001, 0.02))
+    return {
+        "name": "random-team", "leader": 1, "seed": draw(st.integers(0, 1000)),
+        "algorithm": draw(st.sampled_from(["adaptive", "collision-only"])),
+        "time": {"t_max": 25.0, "sample_step": 0.01},
+        "radio": {"delay": {"model": "uniform", "low": 0.001, "high": high},
+                  "loss": draw(st.sampled_from([0.0, 0.1, 0.2]))},
+        "robots": [{"id": i + 1, "start": [float(s[0]), float(s[1])],
+                    "goal": [float(g[0]), float(g[1])]}
+                   for i, (s, g) in enumerate(zip(starts, goals))],
+    }
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(teams())
+def test_no_two_robots_ever_touch(doc):
+    result = manet_sim.simulate(manet_sim.load_scenario(doc))
+    pos = result.trace.pos
+    n = pos.shape[1]
+    i, j = np.triu_indices(n, 1)
+    gaps = np.hypot(*(pos[:, i] - pos[:, j]).transpose(2, 0, 1)) - 2 * RADIUS
+    assert gaps.min() >= 0.0, f"robots {i[gaps.min(0).argmin()] + 1} and " \
+                              f"{j[gaps.min(0).argmin()] + 1} overlap by {-gaps.min():.4f} m"
