@@ -76,11 +76,11 @@ def test_plan_copies_repeat_each_plan_and_cut_stale_rounds_under_loss():
         lossy.planner, plan_copies=2)))
     start = len(lossy.robots)  # each robot announces its resting start once
     # per round: the plan, plan_copies - 1 repeats, and the mid copy of the plan before
-    # (a round the end of the run cuts short has sent its mid copy only)
+    # (the round the end of the run cuts short, one per robot, is not logged)
     for result, per_round in ((once, 2), (twice, 3)):
         rounds = len(result.trace.rounds.rows)
         sent = result.summary["traffic"]["PLAN"]["sent"]
-        assert per_round * rounds + start <= sent <= per_round * rounds + 2 * start
+        assert per_round * rounds + start <= sent <= per_round * (rounds + start) + start
     assert twice.summary["solver"]["stale_rounds"] < 0.75 * once.summary["solver"]["stale_rounds"]
     assert twice.summary["collisions"] == 0 and once.summary["collisions"] == 0
 

@@ -286,7 +286,8 @@ robots: {generate: FAMILY, count: COUNT, spacing: 1.4}
 """
 
 
-@pytest.mark.parametrize("family", ["crossing-columns", "circle-swap", "grid-shift"])
+@pytest.mark.parametrize("family", ["crossing-columns", "circle-swap", "grid-shift",
+                                    "grid-flip", "head-on", "random-swap"])
 @pytest.mark.parametrize("count", [1, 4, 7, 32])
 def test_generated_layouts_have_the_count_apart_and_connected(family, count, tmp_path):
     path = tmp_path / "s.yaml"

@@ -8,7 +8,9 @@ the free control points and exact over whole intervals (Bernstein points,
 ``core.bezier``), never sampled:
 
 * speed and acceleration within inscribed polygons of the limit discs;
-* the whole plan within ``leash`` of its start (``docs/safety.md`` says why);
+* the plan no longer than ``leash`` (its control polygon's length, which
+  bounds the curve's, so that from any moment on the rest of the plan stays
+  within ``leash`` of where the robot is; ``docs/safety.md`` says why);
 * on its side of each separating line (``core.separation``) with ``margin``;
 * within the radio reach of the robot it must stay near, inside an
   inscribed polygon (hard, or with one slack variable when ``soft_near``).
@@ -34,7 +36,8 @@ from .separation import Line
 from .trajectory import Trajectory
 
 SIDES = 16          # of the polygons inscribed in the speed, acceleration and range discs
-ROW_TOLERANCE = 1e-7  # a solution may miss a row by this much (the margins are 1000 times more)
+ROW_TOLERANCE = 1e-5  # m (or m/s, m/s^2): what a solution may miss a row by; DAQP meets rows to
+                      # about 1e-6, and the margins of docs/safety.md are 100 times this
 SOFT_WEIGHT = 100.0   # on the squared range slack of the relaxed form
 _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
@@ -74,13 +77,28 @@ class Solution:
 
 
 class _Rows:
-    """Collects linear rows  w_x . X_x + w_y . X_y (+ s_col * slack) <= rhs."""
+    """Collects linear rows over z = (X_x, X_y, edge lengths, slack): the
+    free control points, ``edges`` bounds on the lengths of the plan's
+    control-polygon edges (the leash), and the range slack if ``slack``."""
 
-    def __init__(self, nfree: int, slack: bool):
+    def __init__(self, nfree: int, edges: int, slack: bool):
         self.f = nfree
+        self.edges = edges
         self.slack = slack
+        self.n = 2 * nfree + edges + slack
         self.blocks: list[np.ndarray] = []
         self.rhs: list[np.ndarray] = []
+
+    def _polygon(self, w: np.ndarray, o: np.ndarray, centre) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (P*K, n) of n_k . (w @ X + o - centre) and their constant parts."""
+        e = _NORMALS  # (K, 2)
+        p, k = len(w), len(e)
+        rows = np.zeros((p, k, self.n))
+        rows[:, :, :self.f] = w[:, None, :] * e[None, :, 0, None]
+        rows[:, :, self.f:2 * self.f] = w[:, None, :] * e[None, :, 1, None]
+        rel = o - centre
+        const = rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]
+        return rows, const
 
     def within(self, w: np.ndarray, o: np.ndarray, centre: np.ndarray, radius,
                soft: bool = False) -> None:
@@ -88,34 +106,42 @@ class _Rows:
         of radius ``radius`` around ``centre`` ((2,) or (P, 2))."""
         if len(w) == 0:
             return
-        e = _NORMALS  # (K, 2)
-        p, k = len(w), len(e)
-        rows = np.zeros((p, k, 2 * self.f + self.slack))
-        rows[:, :, :self.f] = w[:, None, :] * e[None, :, 0, None]
-        rows[:, :, self.f:2 * self.f] = w[:, None, :] * e[None, :, 1, None]
+        rows, const = self._polygon(w, o, centre)
         if soft:
             rows[:, :, -1] = -1.0
-        rel = o - centre
-        rhs = np.asarray(radius, dtype=float)[..., None] * _INNER - (
-            rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1])
+        p, k = const.shape
+        rhs = np.asarray(radius, dtype=float)[..., None] * _INNER - const
         self._add(rows.reshape(p * k, -1), np.broadcast_to(rhs, (p, k)).reshape(-1))
+
+    def lengths(self, w: np.ndarray, o: np.ndarray, total: float) -> None:
+        """Edges w @ X + o (E of them) each no longer than its length
+        variable, and the lengths summing to at most ``total``."""
+        rows, const = self._polygon(w, o, np.zeros(2))
+        p, k = const.shape
+        for i in range(p):
+            rows[i, :, 2 * self.f + i] = -_INNER
+        self._add(rows.reshape(p * k, -1), (-const).reshape(-1), keep_all=True)
+        row = np.zeros((1, self.n))
+        row[0, 2 * self.f:2 * self.f + p] = 1.0
+        self._add(row, np.array([total]), keep_all=True)
 
     def beyond(self, w: np.ndarray, o: np.ndarray, normal: np.ndarray, bound: np.ndarray) -> None:
         """normal . (w @ X + o) >= bound, for each point."""
-        rows = np.zeros((len(w), 2 * self.f + self.slack))
+        rows = np.zeros((len(w), self.n))
         rows[:, :self.f] = -normal[0] * w
         rows[:, self.f:2 * self.f] = -normal[1] * w
         self._add(rows, -(bound - (o[:, 0] * normal[0] + o[:, 1] * normal[1])))
 
-    def _add(self, rows: np.ndarray, rhs: np.ndarray) -> None:
-        keep = np.any(rows != 0.0, axis=1)  # rows no unknown moves are facts, not constraints
-        self.blocks.append(rows[keep])
-        self.rhs.append(rhs[keep])
+    def _add(self, rows: np.ndarray, rhs: np.ndarray, keep_all: bool = False) -> None:
+        if not keep_all:  # rows no unknown moves are facts, not constraints
+            keep = np.any(rows != 0.0, axis=1)
+            rows, rhs = rows[keep], rhs[keep]
+        self.blocks.append(rows)
+        self.rhs.append(rhs)
 
     def matrix(self) -> tuple[np.ndarray, np.ndarray]:
-        n = 2 * self.f + self.slack
         if not self.blocks:
-            return np.zeros((0, n)), np.zeros(0)
+            return np.zeros((0, self.n)), np.zeros(0)
         return np.ascontiguousarray(np.vstack(self.blocks)), np.concatenate(self.rhs)
 
 
@@ -137,6 +163,21 @@ def _segment_maps(pb: Problem):
         basis = scale * BASIS
         maps.append((mul(basis, g[j:j + 4]), mul(basis, g0[j:j + 4])))
     return h, nfree, maps
+
+
+def _edges(pb: Problem, maps, h: float):
+    """The edges of the plan's control polygon (the Bernstein points of each
+    segment, in order) that the unknowns move, as (w, o), and the summed
+    length of those they do not."""
+    bz = piece_map(0.0, h)
+    w = np.vstack([mul(bz, q) for q, _ in maps])
+    o = np.vstack([mul(bz, q0) for _, q0 in maps])
+    inner = np.arange(len(w) - 1)
+    inner = inner[inner % 4 != 3]
+    ew, eo = w[inner + 1] - w[inner], o[inner + 1] - o[inner]
+    moved = np.any(ew != 0.0, axis=1)
+    fixed = float(np.hypot(eo[~moved, 0], eo[~moved, 1]).sum())
+    return ew[moved], eo[moved], fixed
 
 
 def _pieces(pb: Problem, h: float, t_start: float, t_end: float):
@@ -164,8 +205,10 @@ def solve(pb: Problem) -> Solution:
     h, nf, maps = _segment_maps(pb)
     t_end = pb.t0 + pb.horizon
     soft = pb.soft_near and bool(pb.near)
-    rows = _Rows(nf, soft)
-    nvar = 2 * nf + soft
+    leashed = bool(np.isfinite(pb.leash))
+    edge_w, edge_o, fixed_length = _edges(pb, maps, h) if leashed else (None, None, 0.0)
+    rows = _Rows(nf, len(edge_w) if leashed else 0, soft)
+    nvar = rows.n
     e_end = np.zeros((1, nf))
     e_end[0, -1] = 1.0
     zero2 = np.zeros((1, 2))
@@ -181,8 +224,8 @@ def solve(pb: Problem) -> Solution:
         pos_w.append(mul(bz, q))
         pos_o.append(mul(bz, q0))
     pos_w, pos_o = np.vstack(pos_w), np.vstack(pos_o)
-    if np.isfinite(pb.leash):
-        rows.within(pos_w, pos_o, np.asarray(pb.position, float), pb.leash)
+    if leashed:  # the plan's length, bounded by its control polygon's: docs/safety.md
+        rows.lengths(edge_w, edge_o, pb.leash - fixed_length)
 
     # separating lines
     for family in pb.lines:
@@ -243,12 +286,15 @@ def solve(pb: Problem) -> Solution:
     H = np.zeros((nvar, nvar))
     H[:nf, :nf] = hx
     H[nf:2 * nf, nf:2 * nf] = hx
-    f = np.concatenate([fx[:, 0], fx[:, 1]] + ([np.array([0.0])] if soft else []))
+    f = np.zeros(nvar)
+    f[:nf], f[nf:2 * nf] = fx[:, 0], fx[:, 1]
     if soft:
         H[-1, -1] = 2 * SOFT_WEIGHT
         f[-1] = SOFT_WEIGHT
         rows._add(np.eye(nvar)[-1:] * -1.0, np.zeros(1))  # slack >= 0
     H += 1e-9 * np.eye(nvar)
+    lo, hi = 2 * nf, 2 * nf + rows.edges
+    H[lo:hi, lo:hi] += 1e-4 * np.eye(hi - lo)  # the lengths have no cost: keep H definite
     A, b = rows.matrix()
     bl = np.full(len(b), -1e30)
     sense = np.zeros(len(b), dtype=np.int32)

@@ -235,11 +235,11 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float, ahead: list) -> tuple[np.n
         if d - inp.radius - nb.radius < cfg.yield_gap and float(rel @ head) > -0.2 * d:
             carrot = min(carrot, 0.2)
     if cfg.right_hand > 0:
-        for q in ahead:
+        for q in ahead:  # only a neighbour between the robot and its goal is in the way
             rel = np.asarray(q) - p0
             d = float(np.hypot(*rel))
-            if 1e-9 < d < 1.5 and float(rel @ head) > 0.5 * d:
-                bias = cfg.right_hand * 2 * cfg.carrot * np.array([head[1], -head[0]])
+            if 1e-9 < d < min(1.5, dist) and float(rel @ head) > 0.5 * d:
+                bias = cfg.right_hand * 2 * min(dist, cfg.carrot) * np.array([head[1], -head[0]])
                 break
     return p0 + carrot * head, bias
 

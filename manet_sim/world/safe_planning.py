@@ -32,6 +32,7 @@ from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
+AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
 
 
 def delay_bound(scenario) -> float:
@@ -57,9 +58,9 @@ JITTER_TAIL = 5.0  # exponential jitter beyond this many means is taken as a los
 def team_leash(scenario) -> float:
     """The largest leash for which docs/safety.md's argument holds: two
     robots that heard neither copy of each other's last plan were out of
-    radio range at the mid copy, and every plan either follows in the next
-    round starts within u_max max(S, Tc - S) (plus the clock skew) of where
-    that robot was then, and keeps within the leash of its start."""
+    radio range at the mid copy; from then on each keeps within the leash of
+    where it was, or reaches its next commit instant within u_max S (plus
+    the clock skew) and keeps within the leash of that point."""
     robots = scenario.robots
     if scenario.planner.leash > 0:
         return scenario.planner.leash
@@ -74,7 +75,7 @@ def team_leash(scenario) -> float:
     skew = (max(offsets) - min(offsets)) + 2 * drift * scenario.time.t_max
     tc = scenario.time.Tc
     s = scenario.planner.wait_fraction * tc
-    leash = (rbar - rsum - u * (2 * max(s, tc - s) + skew) - THRESHOLD) / 2
+    leash = (rbar - rsum - u * (2 * s + skew) - THRESHOLD) / 2
     return max(leash, MIN_LEASH)
 
 
@@ -213,7 +214,7 @@ class SafeRoundPlanner:
         agent.send(Plan(agent.id, k - 1, own))  # the mid copy
         t_commit = agent.clock.sim_time(agent.clock.local(t_start) + self.commit_offset)
         deadline = t_commit - self.cfg.compute_time
-        earliest = min(t_start + self.delay_bound, deadline)
+        earliest = min(t_start + self.delay_bound + AFTER_DELIVERY, deadline)
         self._positions[k] = (own.state(earliest)[0], own.state(t_commit)[0])
         for old in [r for r in self._positions if r < k - 4 * self.cfg.frozen_after]:
             del self._positions[old]
