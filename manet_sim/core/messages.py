@@ -41,3 +41,4 @@ class Plan:
     round: int
     trajectory: object  # core.trajectory.Trajectory
     distress: bool = False  # no feasible plan this round: robots ranked before it keep clear
+    near: RobotId | None = None  # the robot this plan stays in radio range of, if any

@@ -101,6 +101,7 @@ class SafeRoundPlanner:
         self.delay_bound = delay
         self.plans: dict[int, dict[int, Trajectory]] = {}  # robot -> round -> trajectory
         self.latest: dict[int, int] = {}  # robot -> newest round heard
+        self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
         self._waiting: tuple | None = None
@@ -108,6 +109,7 @@ class SafeRoundPlanner:
         self.round_k: int | None = None
         self._positions: dict[int, np.ndarray] = {}  # round -> own position at its commit
         self._round_seq: int | None = None
+        self._own_near = None  # whom the committed trajectory stays near (its PLANs say so)
 
     # --- what the robot announces ---------------------------------------------
 
@@ -135,6 +137,8 @@ class SafeRoundPlanner:
         rounds[msg.round] = msg.trajectory
         if len(rounds) > KEEP_ROUNDS:
             del rounds[min(rounds)]
+        if msg.round >= self.latest.get(j, msg.round):
+            self.near_of[j] = msg.near
         self.latest[j] = max(msg.round, self.latest.get(j, msg.round))
         if self._waiting is not None:
             k, j_wait, event = self._waiting
@@ -189,9 +193,12 @@ class SafeRoundPlanner:
             return np.inf if info is None or info.position is None else float(
                 np.hypot(*(np.asarray(info.position) - goal)))
 
+        # not a relay whose own plan stays near this robot: two siblings that
+        # hold on to each other both leave their parent
         found = sorted((distance_to_goal(m), self._index_of[m])
                        for m, layer in r.known_relays().items()
-                       if layer <= r.layer and self._index_of[m] != access)
+                       if layer <= r.layer and self._index_of[m] != access
+                       and self.near_of.get(self._index_of[m]) != self.agent.id)
         return [j for _, j in found[:self.cfg.handover]]
 
     def _newest(self, j: int, k: int) -> Trajectory | None:
@@ -211,7 +218,7 @@ class SafeRoundPlanner:
         self.round_k = k
         self._round_seq = max(agent.announced_at, default=None)  # the beacon this round ranks on
         own = agent.kinematics.trajectory[me]
-        agent.send(Plan(agent.id, k - 1, own))  # the mid copy
+        agent.send(Plan(agent.id, k - 1, own, near=self._own_near))  # the mid copy
         t_commit = agent.clock.sim_time(agent.clock.local(t_start) + self.commit_offset)
         deadline = t_commit - self.cfg.compute_time
         earliest = min(t_start + self.delay_bound + AFTER_DELIVERY, deadline)
@@ -241,7 +248,10 @@ class SafeRoundPlanner:
             yield env.timeout(self.cfg.compute_time)
             if not agent.alive:
                 return
-        plan = Plan(agent.id, k, decision.trajectory)
+        kept = decision.trajectory is agent.kinematics.trajectory[me]
+        if not kept:
+            self._own_near = None if decision.near is None else self.team[decision.near].id
+        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near)
         agent.send(plan)
         for copy in range(1, self.cfg.plan_copies):
             env.timeout(copy * self.cfg.copy_gap).callbacks.append(
