@@ -1,0 +1,299 @@
+"""Safety suite: collisions, clearance and deadlocks of the planner on
+generated layouts under radio faults and robot failures.
+
+    python benchmarks/safety.py [--workers 2] [--quick] [--profile safe|paper]
+                                [--markdown FILE] [--only FAMILY[/N]]
+
+Each case is a generated layout (``robots: {generate: FAMILY, count: N}``,
+spacing 1.5 m, radii 0.15 m, robot 1 leading) run under `adaptive` with
+each fault below as overrides on one base scenario:
+
+- none; uniform delays of 1-20 ms; exponential jitter of mean 20 ms;
+  Bernoulli loss of 10 % and 20 %; bursty loss (p_bad 0.05, p_good 0.25);
+- the middle robot, id (N + 1) // 2, failing (coasting) at a third of the
+  direct travel time; the leader failing the same way.
+
+The same layout under `direct` (straight to the goal, collisions ignored)
+runs once per case with no fault: its travel time is the lower bound the
+makespan is divided by, and sets t_max = 3 x direct + 20 s.
+
+Per run: collisions (pairs closer than R_i + R_j), the least distance minus
+the radius sum of that pair, deadlocked robots (no arrival by t_max, failed
+robots excepted), makespan (travel time of the robots that did not fail)
+over direct, the comm failure share, failed planning rounds and wall time.
+Prints one table per family (rows: N and fault, over seeds), a summary per
+family and the totals, then every run that collided or deadlocked. The exit
+status is 0 whatever was measured (2 for bad options).
+
+``--quick`` runs N <= 8 and two faults (none, 10 % loss) as a smoke test;
+``--only FAMILY[/N]`` runs the cases of one family (and size);
+``--markdown FILE`` also writes the tables, and the command that made them,
+into FILE.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import copy
+import math
+import shlex
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import manet_sim  # before numpy: one BLAS thread
+
+SPACING = 1.5
+RADIUS = 0.15  # robot_defaults.radius, written out so that the pair sum is known
+BASE = {"name": "safety", "leader": 1, "algorithm": "adaptive",
+        "robot_defaults": {"radius": RADIUS}}
+
+
+@dataclass(frozen=True)
+class Case:
+    family: str
+    count: int
+    seed: int = 0  # the scenario's seed, and the layout's for random-swap
+
+    @property
+    def label(self) -> str:
+        return f"{self.family}/{self.count}" + (f"/s{self.seed}" if self.seed else "")
+
+
+CASES = (
+    [Case("circle-swap", n) for n in (4, 8, 16, 24, 32)]
+    + [Case("random-swap", n, s) for n in (6, 12) for s in (0, 1)]
+    + [Case("crossing-columns", 8), Case("grid-flip", 9), Case("head-on", 8)]
+)
+
+
+def faults(case: Case, direct_s: float) -> dict[str, dict]:
+    """Fault name -> overrides (dotted key -> value) for one case."""
+    t_fail = round(direct_s / 3, 1)
+    middle = max(2, (case.count + 1) // 2)
+    return {
+        "none": {},
+        "delay 1-20 ms": {"radio.delay": {"model": "uniform", "low": 0.001, "high": 0.02}},
+        "jitter exp 20 ms": {"radio.jitter": {"model": "exponential", "mean": 0.02}},
+        "loss 10%": {"radio.loss": 0.1},
+        "loss 20%": {"radio.loss": 0.2},
+        "burst 0.05/0.25": {"radio.burst": {"p_bad": 0.05, "p_good": 0.25}},
+        f"robot {middle} fails": {"events": [{"t": t_fail, "fail": middle}]},
+        "leader fails": {"events": [{"t": t_fail, "fail": 1}]},
+    }
+
+
+QUICK_FAULTS = ("none", "loss 10%")
+
+
+def scenario(case: Case, overrides: dict, *, algorithm: str = "adaptive",
+             profile: str = "safe", t_max: float = 60.0) -> dict:
+    doc = copy.deepcopy(BASE)
+    layout = {"generate": case.family, "count": case.count, "spacing": SPACING}
+    if case.family == "random-swap":
+        layout["seed"] = case.seed
+    doc.update(name=f"safety-{case.family}-{case.count}", seed=case.seed, algorithm=algorithm,
+               robots=layout, time={"t_max": t_max}, planner={"profile": profile})
+    for dotted_key, value in overrides.items():
+        *path, last = dotted_key.split(".")
+        node = doc
+        for part in path:
+            node = node.setdefault(part, {})
+        node[last] = copy.deepcopy(value)
+    return doc
+
+
+def run(doc: dict) -> dict:
+    """One simulation in a worker: the numbers the suite keeps."""
+    started = time.perf_counter()
+    try:
+        sc = manet_sim.load_scenario(doc)
+        s = manet_sim.simulate(sc).summary
+    except Exception as exc:  # noqa: BLE001 - reported with the run, the suite goes on
+        return {"error": f"{type(exc).__name__}: {exc}", "wall_s": time.perf_counter() - started}
+    radius = {r.id: r.params.radius for r in sc.robots}
+    pair = s["min_distance_pair"]
+    failed = set(s["robots_failed"])
+    return {
+        "error": None,
+        "collisions": s["collisions"],
+        "collision_pairs": s["collision_pairs"],
+        "clearance": (s["min_distance_m"] - radius[pair[0]] - radius[pair[1]]
+                      if pair else None),
+        "stuck": [r["id"] for r in s["robots"]
+                  if r["arrival_s"] is None and r["id"] not in failed],
+        "makespan": s["travel_time_survivors_s"],
+        "comm_failure_pct": s["comm_failure_pct"],
+        "failures": s["solver"]["failures"],
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def execute(pool: cf.Executor, jobs: dict, weight) -> dict:
+    """Run every job (key -> scenario dict), heaviest first; key -> record."""
+    futures = {pool.submit(run, jobs[k]): k for k in sorted(jobs, key=weight, reverse=True)}
+    out = {}
+    for i, fut in enumerate(cf.as_completed(futures), 1):
+        key = futures[fut]
+        out[key] = rec = fut.result()
+        note = rec["error"] or (f"collisions {rec['collisions']}"
+                                if rec["collisions"] and key[1] != "direct" else "")
+        print(f"  [{i}/{len(futures)}] {key[0].label} {key[1]}: {rec['wall_s']:.1f} s {note}",
+              file=sys.stderr, flush=True)
+    return out
+
+
+# --- tables -----------------------------------------------------------------------
+
+
+COLUMNS = ("case", "fault", "runs", "collisions", "least dist - (Ri+Rj) m", "deadlocks",
+           "makespan/direct mean", "max", "comm fail % mean", "failed rounds mean", "wall s (sum)")
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None]
+    return sum(xs) / len(xs) if xs else None
+
+
+def _fmt(x, digits=2):
+    return "-" if x is None else f"{x:.{digits}f}"
+
+
+def row(name: str, fault: str, recs: list[dict], direct: list[float]) -> list[str]:
+    ok = [(r, d) for r, d in zip(recs, direct) if not r["error"]]
+    ratios = [r["makespan"] / d for r, d in ok if r["makespan"] is not None and d]
+    clear = [r["clearance"] for r, _ in ok if r["clearance"] is not None]
+    errors = len(recs) - len(ok)
+    return [name, fault, f"{len(ok)}" + (f" (+{errors} errors)" if errors else ""),
+            str(sum(r["collisions"] for r, _ in ok)),
+            _fmt(min(clear) if clear else None, 3),
+            str(sum(len(r["stuck"]) for r, _ in ok)),
+            _fmt(_mean(ratios)), _fmt(max(ratios) if ratios else None),
+            _fmt(_mean([r["comm_failure_pct"] for r, _ in ok]), 1),
+            _fmt(_mean([r["failures"] for r, _ in ok]), 1),
+            _fmt(sum(r["wall_s"] for r in recs), 0)]
+
+
+def text_table(head, rows) -> str:
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    line = lambda r: "  ".join(str(x).rjust(w) if i > 1 else str(x).ljust(w)  # noqa: E731
+                               for i, (x, w) in enumerate(zip(r, widths)))
+    return "\n".join([line(head), line(["-" * w for w in widths]), *map(line, rows)])
+
+
+def md_table(head, rows) -> str:
+    return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head),
+                      *("| " + " | ".join(r) + " |" for r in rows)])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="N <= 8 and two faults, a smoke run")
+    ap.add_argument("--profile", choices=("safe", "paper"), default="safe")
+    ap.add_argument("--markdown", metavar="FILE", help="also write the tables into FILE")
+    ap.add_argument("--only", metavar="FAMILY[/N]", help="only the cases of one family (size)")
+    args = ap.parse_args(argv)
+    cases = [c for c in CASES if not args.quick or c.count <= 8]
+    if args.only:
+        family, _, n = args.only.partition("/")
+        cases = [c for c in cases if c.family == family and (not n or str(c.count) == n)]
+        if not cases:
+            ap.error(f"no case matches --only {args.only}")
+    started = time.perf_counter()
+    with cf.ProcessPoolExecutor(max_workers=args.workers) as pool:
+        print(f"direct runs: {len(cases)}", file=sys.stderr)
+        direct_jobs = {(c, "direct"): scenario(c, {}, algorithm="direct", t_max=600.0)
+                       for c in cases}
+        direct = execute(pool, direct_jobs, weight=lambda k: k[0].count)
+        bound = {}
+        for c in cases:
+            rec = direct[(c, "direct")]
+            if rec["error"] or rec["makespan"] is None:
+                print(f"{c.label}: direct run failed ({rec['error']}); case skipped")
+                continue
+            bound[c] = rec["makespan"]
+        jobs = {}
+        for c, d in bound.items():
+            t_max = round(3 * d + 20, 1)
+            for name, overrides in faults(c, d).items():
+                if args.quick and name not in QUICK_FAULTS:
+                    continue
+                jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
+        print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
+              file=sys.stderr)
+        recs = execute(pool, jobs, weight=lambda k: k[0].count ** 2 * jobs[k]["time"]["t_max"])
+    wall = time.perf_counter() - started
+    return report(args, cases, bound, jobs, recs, wall, argv)
+
+
+def report(args, cases, bound, jobs, recs, wall, argv) -> int:
+    families = list(dict.fromkeys(c.family for c in bound))
+    sections, summary_rows = [], []
+    all_recs = []
+    for fam in families:
+        rows = []
+        sizes = list(dict.fromkeys(c.count for c in bound if c.family == fam))
+        fam_recs, fam_direct = [], []
+        for n in sizes:
+            group = [c for c in bound if c.family == fam and c.count == n]
+            for fault in dict.fromkeys(k[1] for k in jobs if k[0] in group):
+                keys = [(c, fault) for c in group if (c, fault) in recs]
+                rs = [recs[k] for k in keys]
+                ds = [bound[k[0]] for k in keys]
+                seeds = f" ({len(group)} seeds)" if len(group) > 1 else ""
+                rows.append(row(f"{fam}/{n}{seeds}", fault, rs, ds))
+                fam_recs += rs
+                fam_direct += ds
+        all_recs += list(zip(fam_recs, fam_direct))
+        sections.append((fam, rows))
+        summary_rows.append(row(fam, "all", fam_recs, fam_direct))
+    if all_recs:
+        summary_rows.append(row("total", "all", *map(list, zip(*all_recs))))
+    command = "python benchmarks/safety.py" + "".join(
+        f" {shlex.quote(a)}" for a in (sys.argv[1:] if argv is None else argv))
+    ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
+           f"{args.workers} workers; cases: {', '.join(c.label for c in bound)}")
+    head = COLUMNS
+    for fam, rows in sections:
+        print(f"\n## {fam}\n\n{text_table(head, rows)}")
+    print(f"\n## summary\n\n{text_table(head, summary_rows)}")
+    bad = []
+    for (c, fault), r in recs.items():
+        where = f"{c.family} N={c.count} seed={c.seed} fault={fault!r}"
+        if r["error"]:
+            bad.append(f"ERROR      {where}: {r['error']}")
+            continue
+        if r["collisions"]:
+            bad.append(f"COLLISION  {where}: {r['collisions']} pair(s) {r['collision_pairs']}, "
+                       f"least distance - (Ri+Rj) {r['clearance']:.3f} m")
+        if r["stuck"]:
+            bad.append(f"DEADLOCK   {where}: robots {r['stuck']} not arrived by t_max "
+                       f"{jobs[(c, fault)]['time']['t_max']:g} s")
+    print("\nruns that collided, deadlocked or failed:" if bad
+          else "\nno run collided or deadlocked")
+    for line in bad:
+        print("  " + line)
+    print(f"\nran {ran}\nsuite wall time: {wall:.0f} s ({wall / 60:.1f} min)")
+    if args.markdown:
+        parts = [f"Generated by `{command}`; do not edit by hand.", "",
+                 "# Safety suite results", "",
+                 f"{ran}. Least distance is over R_i + R_j of the closest pair (min over runs); "
+                 "deadlocks count robots not arrived by t_max = 3 x direct + 20 s, failed "
+                 "robots excepted; makespan is the survivors' travel time over the `direct` "
+                 "travel time of the same layout. Suite wall time "
+                 f"{wall:.0f} s. See `benchmarks/safety.py` for the cases and faults.", ""]
+        for fam, rows in sections:
+            parts += [f"## {fam}", "", md_table(head, rows), ""]
+        parts += ["## Summary", "", md_table(head, summary_rows), ""]
+        parts += ["## Runs that collided or deadlocked", ""]
+        parts += [f"- `{line}`" for line in bad] or ["None."]
+        Path(args.markdown).write_text("\n".join(parts) + "\n", encoding="utf-8")
+        print(f"wrote {args.markdown}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
