@@ -38,7 +38,7 @@ from .trajectory import Trajectory
 SIDES = 16          # of the polygons inscribed in the speed, acceleration and range discs
 ROW_TOLERANCE = 1e-5  # m (or m/s, m/s^2): what a solution may miss a row by; DAQP meets rows to
                       # about 1e-6, and the margins of docs/safety.md are 100 times this
-SOFT_WEIGHT = 100.0   # on the squared range slack of the relaxed form
+SOFT_WEIGHT = 1e4   # on the squared range slack of the relaxed form
 _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
 

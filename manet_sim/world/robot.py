@@ -105,6 +105,7 @@ class RobotAgent:
         self._sensed = sensed
         self._hop_delay = hop_delay
         self.alive = True
+        self.crash_mode: str | None = None  # how the controller carries on after a crash
         self.neighbours: dict[RobotId, NeighbourInfo] = {}
         self.planner = None  # a world.planning.RoundPlanner for the planning algorithms
         self.announced: tuple[int, int] = (router.layer, 0)  # (layer, neighbours) last beaconed
@@ -234,6 +235,7 @@ class RobotAgent:
         if not self.alive:
             return
         self.alive = False
+        self.crash_mode = mode
         self.table.alive[self.index] = False
         self.radio.set_up(self.index, False)
         self.table.layer[self.index] = self.router.n  # shown as outside radio coverage

@@ -32,6 +32,7 @@ from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
+STALE_REACH = 0.3  # m less reach towards a relay whose plan of this round has not come
 AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
 
 
@@ -258,10 +259,13 @@ class SafeRoundPlanner:
                 lambda _, plan=plan: agent.send(plan))
         if t_commit > env.now:
             yield env.timeout(t_commit - env.now)
-        if not agent.alive:
+        if not agent.alive and agent.crash_mode != "coast":
             return
+        # announced is committed: a robot that crashed since coasts on this plan
         if decision.trajectory is not agent.kinematics.trajectory[me]:
             agent.kinematics.follow(me, decision.trajectory)
+        if not agent.alive:
+            return
         self.log.record(me, k, t_start, t_commit, decision.status, waited, missing, seconds,
                         decision.solves, decision.slack, len(decision.avoided),
                         int(decision.near is not None))
@@ -316,6 +320,8 @@ class SafeRoundPlanner:
                     traj = resting(p[j], t_commit)
                 if traj is not None:
                     reach = min(params.comm_range, self.team[j].spec.params.comm_range)
+                    if k not in self.plans.get(j, {}):
+                        reach -= STALE_REACH  # it is about to leave that plan
                     near.append((j, traj, reach))
         return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
                            params.radius, params.max_speed, params.max_accel,
