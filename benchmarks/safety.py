@@ -36,7 +36,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import copy
-import math
 import shlex
 import sys
 import time

@@ -33,11 +33,8 @@ SCENARIOS = {"paper-4-robots": "scenario 1 (4 robots)", "paper-16-robots": "scen
 OTHER_ALGORITHMS = ("collision-only", "fixed-topology")
 REFERENCES = ("paper", "tuned", "safe")  # the planners the second table compares
 
-# The tuned planner: the `paper` profile with these values (tests/test_planner.py
-# runs the same planner as TUNED).
-TUNED = {"progress_weight": 0.5, "lookahead_weight": 100.0, "terminal_weight": 0.01,
-         "handover": 2, "free_start": True, "sidestep": True, "relaxed": True,
-         "distress": True, "last_access": True}
+# The tuned planner: the `paper` profile with the additions that profile `tuned` turns on.
+TUNED = {k: v for k, v in PROFILE_DEFAULTS["tuned"].items() if v != PROFILE_DEFAULTS["paper"][k]}
 # Off in the tuned planner; its row switches it on, at the weight the courtesy
 # sweep compares with 0.
 COURTESY = "courtesy_weight"

@@ -71,3 +71,38 @@ def test_the_tolerance_would_catch_a_changed_planner():
     other = simulate(changed).trace.pos
     k = min(len(base), len(other))
     assert float(np.abs(base[:k] - other[:k]).max()) > 1000 * TOLERANCE
+
+
+KERNELS = ("Haswell", "Sandybridge", "SkylakeX")
+RUN = ("import manet_sim, sys; s = manet_sim.simulate(manet_sim.load_scenario(sys.argv[1]));"
+       "print(s.summary['fingerprint'], s.summary['feasible'], s.summary['collisions'])")
+
+
+def _kernel_available(name: str) -> str | None:
+    """None if OpenBLAS runs kernel ``name`` here, else why not."""
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, str(ROOT / ".ci" / "blas_kernel.py"), name],
+                          capture_output=True, text=True)
+    return None if proc.returncode == 0 else proc.stdout.strip() or "unavailable"
+
+
+@pytest.mark.parametrize("scenario", ["tests/golden/planner-pair.yaml",
+                                      "scenarios/paper-4-robots.yaml"])
+def test_the_safe_planner_gives_the_same_bits_under_every_blas_kernel(scenario):
+    """The safe planner's arithmetic avoids BLAS (core.bezier.mul, DAQP's own
+    linear algebra), so its runs, plans included, are identical under every
+    OpenBLAS kernel the CPU has, not only within a tolerance."""
+    import subprocess
+    import sys
+    got = {}
+    for kernel in KERNELS:
+        if _kernel_available(kernel) is None:
+            env = {**os.environ, "OPENBLAS_CORETYPE": kernel}
+            out = subprocess.run([sys.executable, "-c", RUN, str(ROOT / scenario)], env=env,
+                                 capture_output=True, text=True, cwd=ROOT, timeout=300)
+            assert out.returncode == 0, out.stderr
+            got[kernel] = out.stdout.split()
+    if len(got) < 2:
+        pytest.skip(f"fewer than two of {KERNELS} run on this CPU")
+    assert len({tuple(v) for v in got.values()}) == 1, got

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import manet_sim
+from manet_sim.scenario.model import PROFILE_DEFAULTS
 from manet_sim.core.bspline import initial_points, to_trajectory, weights
 from manet_sim.core.motion import direct_trajectory
 from manet_sim.core.ordering import Rank, collision_conflicts
@@ -21,15 +22,10 @@ from manet_sim.core.trajectory import resting
 from manet_sim.report import rounds_csv
 
 
-TUNED = {"profile": "paper", "progress_weight": 0.5, "lookahead_weight": 100.0,
-         "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
-         "relaxed": True, "distress": True, "last_access": True}
-"""The paper's planner with every addition on: the default before the safe profile."""
-
-
 def tuned(scenario, **more):
+    """The paper's planner with every addition on: the default before the safe profile."""
     return dataclasses.replace(scenario, planner=dataclasses.replace(
-        scenario.planner, **{**TUNED, **more}))
+        scenario.planner, **{**PROFILE_DEFAULTS["tuned"], "profile": "tuned", **more}))
 
 
 def dense(traj, t0, t1, n=2001):

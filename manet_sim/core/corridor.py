@@ -32,7 +32,6 @@ import numpy as np
 
 from .bezier import mul, piece_map, polygon_normals
 from .bspline import BASIS, initial_points
-from .separation import Line
 from .trajectory import Trajectory
 
 SIDES = 16          # of the polygons inscribed in the speed, acceleration and range discs

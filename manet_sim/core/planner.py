@@ -1,4 +1,5 @@
-"""The receding-horizon problem P_n(t_k) of the paper's §5.2 and its solver.
+"""The receding-horizon problem P_n(t_k) of the paper's §5.2 and its solver,
+for the `paper` and `tuned` profiles (the `safe` one is ``core.corridor``).
 
 A problem object, a solve function, a result object. The trajectory over
 [t0, t0 + Tp] is a cubic B-spline with ``knots`` equal segments
@@ -21,8 +22,8 @@ the paper's |p(t0 + Tp) - goal|^2 plus two small terms:
   is penalised. The paper's cost-to-go ignores what lies between p(T) and
   the goal; without this term a robot that meets a higher-priority one on
   a converging course tends to run alongside it on the wrong side (the
-  cheapest end point within the horizon) instead of passing behind it, and
-  in scenario 1 robot 2 arrives 0.8 s late;
+  cheapest end point within the horizon) instead of passing behind it
+  (docs/additions.md measures what it changes);
 * an optional courtesy term (``courtesy``, ``courtesy_cost`` = weight,
   zone; the scenario key ``planner.courtesy_weight`` is 0, off, by
   default): for each sensed robot ranked after this one, the mean squared
@@ -30,7 +31,7 @@ the paper's |p(t0 + Tp) - goal|^2 plus two small terms:
   a robot ignore the robots ranked after it, and with bounded acceleration
   a lower-priority robot cannot always get out of the way; the term keeps a
   berth where it is cheap and never forbids a path. It makes crossings
-  tighter, though, and crashes during them collide more often (README).
+  tighter, though, and crashes during them collide more often (docs/faults.md).
 
 Constraints, all inequalities:
 

@@ -16,7 +16,7 @@ broadcasts it. The argument for why no two robots ever touch is in
   sensed) keeps its own committed trajectory (``blocked``);
 * a neighbour silent for ``frozen_after`` rounds while it should be heard
   has crashed (under the model's radio) and follows its last committed
-  trajectory to rest (``coast``): it is kept clear of with the whole margin.
+  trajectory to rest (``coast``): it is kept clear of by the same lines.
 
 The routing view enters only through ``near`` (stay within radio reach of
 the access robot or a relay): connectivity, not safety.
@@ -24,13 +24,13 @@ the access robot or a relay): connectivity, not safety.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from .corridor import Problem, Solution, solve
-from .separation import Line, canonical
+from .separation import canonical
 from .trajectory import Trajectory
 
 Status = Literal["ok", "relaxed", "kept", "blocked"]
@@ -106,21 +106,6 @@ def _could_meet(own_start: np.ndarray, leash: float, other: Trajectory, t: float
     d = np.hypot(p[:, 0] - own_start[0], p[:, 1] - own_start[1]).min()
     # the sample grid can miss the closest point by at most u * dt; be generous
     return bool(d <= 2 * leash + reach + 0.5)
-
-
-def _frozen_lines(me: int, own: Trajectory, other: Trajectory, r_me: float, r_other: float,
-                  start: float) -> list[Line] | None:
-    """Lines against a robot that will not plan again: the whole gap is ours."""
-    found = canonical(me, -1, own, other, r_me, r_other, start, THRESHOLD)
-    if found is None:
-        return None
-    out = []
-    for ln in found:
-        # move the split to the other robot's edge: n . x >= n . B + r_other - r_me + ...
-        # split = (n.(A+B) + r_o - r_m)/2 ; shifting by (n.(A-B) - r_m - r_o)/2 would use
-        # the other's motion; as it is fixed we keep the split but it is conservative
-        out.append(ln)
-    return out
 
 
 def decide(inp: RoundInputs) -> RoundDecision:
@@ -232,13 +217,15 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float, ahead: list) -> tuple[np.n
         q = traj.state(t0)[0]
         rel = q - p0
         d = float(np.hypot(*rel))
-        if d - inp.radius - nb.radius < cfg.yield_gap and float(rel @ head) > -0.2 * d:
+        ahead_of_me = float(rel[0] * head[0] + rel[1] * head[1])
+        if d - inp.radius - nb.radius < cfg.yield_gap and ahead_of_me > -0.2 * d:
             carrot = min(carrot, 0.2)
     if cfg.right_hand > 0:
         for q in ahead:  # only a neighbour between the robot and its goal is in the way
             rel = np.asarray(q) - p0
             d = float(np.hypot(*rel))
-            if 1e-9 < d < min(1.5, dist) and float(rel @ head) > 0.5 * d:
+            ahead_of_me = float(rel[0] * head[0] + rel[1] * head[1])
+            if 1e-9 < d < min(1.5, dist) and ahead_of_me > 0.5 * d:
                 bias = cfg.right_hand * 2 * min(dist, cfg.carrot) * np.array([head[1], -head[0]])
                 break
     return p0 + carrot * head, bias

@@ -1,8 +1,8 @@
 """The validated scenario: frozen dataclasses, one place for every key.
 
 Each field's default and meaning live here and nowhere else. The loader
-(``manet_sim.scenario.load``) turns a YAML document into these objects; the
-README's key table is checked against them by the test suite.
+(``manet_sim.scenario.load``) turns a YAML document into these objects, and
+docs/scenario.md is generated from them (docs/make_scenario_reference.py).
 """
 
 from __future__ import annotations
@@ -233,7 +233,7 @@ EVENT_ACTIONS = ("fail", "recover", "leader_change")
 
 
 CRASH_MODES = ("coast", "brake")
-PROFILES = ("safe", "paper")
+PROFILES = ("safe", "paper", "tuned")
 
 
 @dataclass(frozen=True)
@@ -257,6 +257,10 @@ PROFILE_DEFAULTS = {
     "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0},
+    # the paper's planner with every addition of the earlier default on
+    "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
+              "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
+              "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3},
@@ -272,10 +276,11 @@ def _profiled(doc: str, check: Check | None = None):
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    profile: str = key("safe | paper: the safe planner of docs/safety.md, or Algorithms 3-4 "
-                       "as the paper writes them (SLSQP, the paper's cost, nothing added); "
-                       "sets the defaults of the keys below that say so", "safe",
-                       check=one_of(PROFILES))
+    profile: str = key("safe | paper | tuned: the safe planner of docs/safety.md; "
+                       "Algorithms 3-4 as the paper writes them (SLSQP, the paper's cost, "
+                       "nothing added); or the paper's with every addition of the earlier "
+                       "default on (docs/additions.md). Sets the defaults of the keys below "
+                       "that say so", "safe", check=one_of(PROFILES))
     knots: int = _profiled("knots: number of equal B-spline segments over Tp", at_least(1))
     compute_time: float = key("s; modelled time one solve takes; less than Tc", 0.0,
                               check=non_negative)

@@ -296,7 +296,6 @@ class SafeRoundPlanner:
         own = agent.kinematics.trajectory[me]
         p, v, _ = agent.kinematics.state()
         sensed = set(self._sensed(me).tolist())
-        Tc = self.time.Tc
         neighbours = []
         for j in set(self.plans) | sensed:
             if j == me:
