@@ -31,7 +31,7 @@ import numpy as np
 
 from .corridor import Problem, Solution, solve
 from .separation import canonical
-from .trajectory import Trajectory
+from .trajectory import Trajectory, resting
 
 Status = Literal["ok", "relaxed", "kept", "blocked"]
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
@@ -117,41 +117,31 @@ def decide(inp: RoundInputs) -> RoundDecision:
     blocking_ahead = []
     for nb in inp.neighbours:
         reach = inp.radius + nb.radius
-        if nb.previous is not None:
-            if not _could_meet(p0, cfg.leash, nb.previous, t0, reach):
-                continue
-            found = canonical(inp.me, nb.index, own, nb.previous, inp.radius, nb.radius, t0,
-                              THRESHOLD)
+        def keep_clear(other: Trajectory, kind: list) -> None:
+            # both robots start the lines at the later of the two plans' starts,
+            # so that they cut time the same way whatever their clocks
+            found = canonical(inp.me, nb.index, own, other, inp.radius, nb.radius,
+                              max(own.t_start, other.t_start), THRESHOLD)
             if found is None:
                 unseparable.append(nb.index)
-                continue
+                return
             families.append(tuple(found))
-            avoided.append(nb.index)
-            blocking_ahead.append(nb.previous.state(t0)[0])
+            kind.append(nb.index)
+            blocking_ahead.append(other.state(t0)[0])
+
+        if nb.previous is not None:
+            if _could_meet(p0, cfg.leash, nb.previous, t0, reach):
+                keep_clear(nb.previous, avoided)
             continue
         if not nb.expected:
             continue  # out of radio range: the leash keeps it out of reach (docs/safety.md)
         silent = (inp.round - 1 - nb.latest_round) if nb.latest_round is not None else None
         if nb.latest is not None and silent is not None and silent >= cfg.frozen_after:
-            found = canonical(inp.me, nb.index, own, nb.latest, inp.radius, nb.radius, t0,
-                              THRESHOLD)
-            if found is None:
-                unseparable.append(nb.index)
-                continue
-            families.append(tuple(found))
-            frozen.append(nb.index)
-            blocking_ahead.append(nb.latest.state(t0)[0])
+            keep_clear(nb.latest, frozen)
             continue
-        if nb.latest is None and nb.sensed is not None and silent is None:
-            pos, vel = nb.sensed
-            if np.hypot(*vel) == 0.0:  # never heard, standing still: an obstacle
-                from .trajectory import resting
-                found = canonical(inp.me, nb.index, own, resting(pos, t0 - 1.0), inp.radius,
-                                  nb.radius, t0, THRESHOLD)
-                if found is not None:
-                    families.append(tuple(found))
-                    frozen.append(nb.index)
-                    continue
+        if nb.latest is None and nb.sensed is not None and np.hypot(*nb.sensed[1]) == 0.0:
+            keep_clear(resting(nb.sensed[0], t0), frozen)  # never heard, standing: an obstacle
+            continue
         blocked.append(nb.index)
     if blocked or unseparable:
         return RoundDecision("blocked", own, avoided=tuple(avoided), frozen=tuple(frozen),

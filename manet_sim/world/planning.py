@@ -70,6 +70,23 @@ OFF_PLAN = 0.05  # m; a sensed robot this far from its latest plan is not follow
 OFF_STALE_PLAN = 0.01  # m; the same when its plan of this round has not come
 
 
+def handover_candidates(agent, index_of: dict, limit: int, allowed=lambda j: True) -> list[int]:
+    """Robots that relayed the current routing update to ``agent`` from a
+    layer no deeper than its own (so not its descendants), those whose last
+    beaconed position is nearest its goal first: at most ``limit``."""
+    r = agent.router
+    goal = np.asarray(agent.spec.goal)
+
+    def distance_to_goal(m):
+        info = agent.neighbours.get(m)
+        return np.inf if info is None or info.position is None else float(
+            np.hypot(*(np.asarray(info.position) - goal)))
+
+    found = sorted((distance_to_goal(m), index_of[m]) for m, layer in r.known_relays().items()
+                   if layer <= r.layer and allowed(index_of[m]))
+    return [j for _, j in found[:limit]]
+
+
 class RoundPlanner:
     def __init__(self, agent, scenario, sensed, team, log: RoundLog):
         self.agent = agent
@@ -146,16 +163,7 @@ class RoundPlanner:
         r = self.agent.router
         if self.algorithm != "adaptive" or r.access is None or not r.connected:
             return []
-        goal = np.asarray(self.agent.spec.goal)
-
-        def distance_to_goal(m):
-            info = self.agent.neighbours.get(m)
-            return np.inf if info is None or info.position is None else float(
-                np.hypot(*(np.asarray(info.position) - goal)))
-
-        found = sorted((distance_to_goal(m), self._index_of[m])
-                       for m, layer in r.known_relays().items() if layer <= r.layer)
-        return sorted(j for _, j in found[:self.cfg.handover])
+        return sorted(handover_candidates(self.agent, self._index_of, self.cfg.handover))
 
     def on_plan(self, msg: Plan) -> None:
         j = self._index_of[msg.robot]

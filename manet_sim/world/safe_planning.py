@@ -30,6 +30,7 @@ from ..core.ordering import Rank, plans_before
 from ..core.safe_round import THRESHOLD, Neighbour, RoundInputs, SafeConfig, decide
 from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
+from .planning import handover_candidates
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a relay whose plan of this round has not come
@@ -187,20 +188,11 @@ class SafeRoundPlanner:
         if self.algorithm != "adaptive" or access is None or not r.connected or \
                 self.cfg.handover <= 0:
             return []
-        goal = np.asarray(self.agent.spec.goal)
-
-        def distance_to_goal(m):
-            info = self.agent.neighbours.get(m)
-            return np.inf if info is None or info.position is None else float(
-                np.hypot(*(np.asarray(info.position) - goal)))
-
         # not a relay whose own plan stays near this robot: two siblings that
         # hold on to each other both leave their parent
-        found = sorted((distance_to_goal(m), self._index_of[m])
-                       for m, layer in r.known_relays().items()
-                       if layer <= r.layer and self._index_of[m] != access
-                       and self.near_of.get(self._index_of[m]) != self.agent.id)
-        return [j for _, j in found[:self.cfg.handover]]
+        return handover_candidates(
+            self.agent, self._index_of, self.cfg.handover,
+            lambda j: j != access and self.near_of.get(j) != self.agent.id)
 
     def _newest(self, j: int, k: int) -> Trajectory | None:
         """Robot j's plan of round k if heard, else its newest older one."""
