@@ -49,6 +49,7 @@ class SafeConfig:
     frozen_after: int = 4    # rounds of silence before a neighbour counts as crashed
     carrot: float = 3.0      # m; the cost aims at most this far along the way to the goal
     yield_gap: float = 0.3   # m; a robot ranked after a neighbour this close to it gives way
+    round_period: float = 0.5  # s, Tc
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class Neighbour:
     expected: bool                # it should have been heard this round (in range or sensed)
     sensed: tuple | None = None   # (position, velocity) if the sensors see it
     before_me: bool = True        # it plans first by Algorithm 3, as far as this robot knows
+    max_speed: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -142,6 +144,10 @@ def decide(inp: RoundInputs) -> RoundDecision:
         if nb.latest is None and nb.sensed is not None and np.hypot(*nb.sensed[1]) == 0.0:
             keep_clear(resting(nb.sensed[0], t0), frozen)  # never heard, standing: an obstacle
             continue
+        if nb.latest is not None and nb.sensed is None and not _could_meet(
+                p0, cfg.leash + nb.max_speed * cfg.round_period * (silent + 1), nb.latest, t0,
+                reach):
+            continue  # wherever it went since its last plan, it cannot reach this one
         blocked.append(nb.index)
     if blocked or unseparable:
         return RoundDecision("blocked", own, avoided=tuple(avoided), frozen=tuple(frozen),

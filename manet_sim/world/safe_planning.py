@@ -33,7 +33,7 @@ from ..trace import RoundLog
 from .planning import handover_candidates
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
-STALE_REACH = 0.3  # m less reach towards a relay whose plan of this round has not come
+STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
 AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
 
 
@@ -98,7 +98,7 @@ class SafeRoundPlanner:
         self.config = SafeConfig(horizon=self.time.Tp, knots=self.cfg.knots, leash=leash,
                                  relaxed=self.cfg.relaxed, right_hand=self.cfg.right_hand,
                                  progress=self.cfg.progress_weight,
-                                 frozen_after=self.cfg.frozen_after)
+                                 frozen_after=self.cfg.frozen_after, round_period=self.time.Tc)
         self.commit_offset = self.cfg.wait_fraction * self.time.Tc
         self.delay_bound = delay
         self.plans: dict[int, dict[int, Trajectory]] = {}  # robot -> round -> trajectory
@@ -302,7 +302,8 @@ class SafeRoundPlanner:
                 expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
             neighbours.append(Neighbour(
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
-                (p[j].copy(), v[j].copy()) if j in sensed else None, self._plans_before_me(j)))
+                (p[j].copy(), v[j].copy()) if j in sensed else None, self._plans_before_me(j),
+                other.max_speed))
         near = []
         if access is not None:
             for j in [access] + self._relays(access):
@@ -311,8 +312,8 @@ class SafeRoundPlanner:
                     traj = resting(p[j], t_commit)
                 if traj is not None:
                     reach = min(params.comm_range, self.team[j].spec.params.comm_range)
-                    if k not in self.plans.get(j, {}):
-                        reach -= STALE_REACH  # it is about to leave that plan
+                    if k not in self.plans.get(j, {}) and traj.t_end > t_commit:
+                        reach -= STALE_REACH  # it may be about to leave that plan
                     near.append((j, traj, reach))
         return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
                            params.radius, params.max_speed, params.max_accel,
