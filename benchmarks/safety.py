@@ -1,7 +1,7 @@
 """Safety suite: collisions, clearance and deadlocks of the planner on
 generated layouts under radio faults and robot failures.
 
-    python benchmarks/safety.py [--workers 2] [--quick] [--profile safe|paper]
+    python benchmarks/safety.py [--workers 2] [--quick] [--profile safe|paper|tuned]
                                 [--markdown FILE] [--only FAMILY[/N]]
 
 Each case is a generated layout (``robots: {generate: FAMILY, count: N}``,
@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import manet_sim  # before numpy: one BLAS thread
+from manet_sim.scenario.model import PROFILES
 
 SPACING = 1.5
 RADIUS = 0.15  # robot_defaults.radius, written out so that the pair sum is known
@@ -191,7 +192,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="N <= 8 and two faults, a smoke run")
-    ap.add_argument("--profile", choices=("safe", "paper"), default="safe")
+    ap.add_argument("--profile", choices=PROFILES, default="safe")
     ap.add_argument("--markdown", metavar="FILE", help="also write the tables into FILE")
     ap.add_argument("--only", metavar="FAMILY[/N]", help="only the cases of one family (size)")
     args = ap.parse_args(argv)

@@ -123,7 +123,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
             # both robots start the lines at the later of the two plans' starts,
             # so that they cut time the same way whatever their clocks
             found = canonical(inp.me, nb.index, own, other, inp.radius, nb.radius,
-                              max(own.t_start, other.t_start), THRESHOLD)
+                              max(own.t_start, other.t_start), THRESHOLD, needed_from=t0)
             if found is None:
                 unseparable.append(nb.index)
                 return

@@ -72,15 +72,19 @@ def grid(a: Trajectory, b: Trajectory, start: float) -> list[float]:
 
 
 def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
-          threshold: float) -> list[Line] | None:
+          threshold: float, needed_from: float = -np.inf) -> list[Line] | None:
     """Robot a's lines against robot b from ``start`` on, or None when on
     some interval the committed pair comes closer than r_a + r_b + threshold
-    even after MAX_SPLITS halvings (then neither robot may switch)."""
+    even after MAX_SPLITS halvings (then neither robot may switch).
+    Intervals that end by ``needed_from`` are past for the caller: skipped
+    (the grid, and so every later line, is the same whatever it is)."""
     need = r_a + r_b + threshold
     ts = grid(a, b, start)
     out: list[Line] = []
     for k, t0 in enumerate(ts):
         t1 = ts[k + 1] if k + 1 < len(ts) else np.inf
+        if t1 <= needed_from:
+            continue
         stack = [(t0, t1, 0)]
         while stack:
             u0, u1, depth = stack.pop()
@@ -106,13 +110,14 @@ def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
 
 
 def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
-              r_other: float, start: float, threshold: float) -> list[Line] | None:
+              r_other: float, start: float, threshold: float,
+              needed_from: float = -np.inf) -> list[Line] | None:
     """``lines`` for robot ``me`` against ``other``, always computed with the
     lower index first so that both robots get the same numbers, then turned
     to ``me``'s side."""
     if me < other:
-        return lines(own, theirs, r_me, r_other, start, threshold)
-    found = lines(theirs, own, r_other, r_me, start, threshold)
+        return lines(own, theirs, r_me, r_other, start, threshold, needed_from)
+    found = lines(theirs, own, r_other, r_me, start, threshold, needed_from)
     if found is None:
         return None
     # b's side of a's line n . x >= c + r_a is n . x <= c - r_b, that is
