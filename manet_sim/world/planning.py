@@ -87,7 +87,23 @@ def handover_candidates(agent, index_of: dict, limit: int, allowed=lambda j: Tru
     return [j for _, j in found[:limit]]
 
 
-class RoundPlanner:
+class TreeView:
+    """What both planners' shells share about the routing tree: the first
+    round's tree under `fixed-topology`, and the layer a robot announces."""
+
+    def freeze_topology(self) -> None:
+        """Keep the tree of the first routing round (fixed-topology)."""
+        r = self.agent.router
+        self.fixed_layer = r.layer
+        self.fixed_access = None if r.access is None else self._index_of[r.access]
+
+    def announced_layer(self) -> int:
+        if self.algorithm == "fixed-topology" and self.fixed_layer is not None:
+            return self.fixed_layer
+        return self.agent.router.layer
+
+
+class RoundPlanner(TreeView):
     def __init__(self, agent, scenario, sensed, team, log: RoundLog):
         self.agent = agent
         self.env: simpy.Environment = agent.env
@@ -108,17 +124,6 @@ class RoundPlanner:
         self._index_of = {a.id: a.index for a in team}
 
     # --- what the robot announces and knows -----------------------------------
-
-    def freeze_topology(self) -> None:
-        """Keep the tree of the first routing round (fixed-topology)."""
-        r = self.agent.router
-        self.fixed_layer = r.layer
-        self.fixed_access = None if r.access is None else self._index_of[r.access]
-
-    def announced_layer(self) -> int:
-        if self.algorithm == "fixed-topology" and self.fixed_layer is not None:
-            return self.fixed_layer
-        return self.agent.router.layer
 
     def _access(self) -> int | None:
         if self.algorithm == "collision-only":

@@ -30,7 +30,7 @@ from ..core.ordering import Rank, plans_before
 from ..core.safe_round import THRESHOLD, Neighbour, RoundInputs, SafeConfig, decide
 from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
-from .planning import handover_candidates
+from .planning import TreeView, handover_candidates
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
@@ -84,7 +84,7 @@ def team_leash(scenario) -> float:
 MIN_LEASH = 0.05  # m; below this the radio is too short for the guarantee (docs/safety.md)
 
 
-class SafeRoundPlanner:
+class SafeRoundPlanner(TreeView):
     def __init__(self, agent, scenario, sensed, team, log: RoundLog, leash: float,
                  delay: float):
         self.agent = agent
@@ -114,16 +114,6 @@ class SafeRoundPlanner:
         self._own_near = None  # whom the committed trajectory stays near (its PLANs say so)
 
     # --- what the robot announces ---------------------------------------------
-
-    def freeze_topology(self) -> None:
-        r = self.agent.router
-        self.fixed_layer = r.layer
-        self.fixed_access = None if r.access is None else self._index_of[r.access]
-
-    def announced_layer(self) -> int:
-        if self.algorithm == "fixed-topology" and self.fixed_layer is not None:
-            return self.fixed_layer
-        return self.agent.router.layer
 
     def announce_start(self, k: int) -> None:
         """The committed trajectory before the first round: at rest at the start."""
