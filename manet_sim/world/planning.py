@@ -102,6 +102,20 @@ class TreeView:
             return self.fixed_layer
         return self.agent.router.layer
 
+    def _last_access(self) -> int | None:
+        """After missed updates (loss), the last access robot while it still
+        beacons from a layer (``planner.last_access``): keep staying in its
+        range rather than plan with no range constraint and drift off. The
+        routing itself still counts this robot disconnected until an update
+        arrives."""
+        r = self.agent.router
+        if self.cfg.last_access and r.last_access is not None and not r.is_leader:
+            info = self.agent.neighbours.get(r.last_access)
+            if (info is not None and info.layer is not None and info.layer < r.n
+                    and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
+                return self._index_of[r.last_access]
+        return None
+
 
 class RoundPlanner(TreeView):
     def __init__(self, agent, scenario, sensed, team, log: RoundLog):
@@ -140,16 +154,7 @@ class RoundPlanner(TreeView):
                 # relay is the one whose plan it can hear and must stay near.
                 return self._handover
             return access
-        # Missed updates (loss) but the access robot still beacons, and from
-        # a layer: keep staying in its range rather than plan with no range
-        # constraint and drift off. The routing itself still counts this
-        # robot disconnected until an update arrives.
-        if self.cfg.last_access and r.last_access is not None and not r.is_leader:
-            info = self.agent.neighbours.get(r.last_access)
-            if (info is not None and info.layer is not None and info.layer < r.n
-                    and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
-                return self._index_of[r.last_access]
-        return None
+        return self._last_access()
 
     def _out_of_reach(self, j: int) -> bool:
         """Robot j is predicted out of this robot's radio range now."""

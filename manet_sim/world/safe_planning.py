@@ -151,12 +151,7 @@ class SafeRoundPlanner(TreeView):
         r = self.agent.router
         if r.access is not None and r.connected:
             return self._index_of[r.access]
-        if self.cfg.last_access and r.last_access is not None and not r.is_leader:
-            info = self.agent.neighbours.get(r.last_access)
-            if (info is not None and info.layer is not None and info.layer < r.n
-                    and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
-                return self._index_of[r.last_access]
-        return None
+        return self._last_access()
 
     def _plans_before_me(self, j: int) -> bool:
         """Robot j plans before this one (Algorithm 3): compared on both
