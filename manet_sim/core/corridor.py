@@ -42,6 +42,17 @@ _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
 
 
+def _towards(direction: np.ndarray) -> np.ndarray:
+    """The range polygon's normals, turned so that a corner (where the
+    polygon reaches the full radius) points along ``direction``: from the
+    robot to stay near towards the goal, the way the plan wants to go."""
+    norm = float(np.hypot(direction[0], direction[1]))
+    if norm < 1e-9:
+        return _NORMALS
+    angles = np.arctan2(direction[1], direction[0]) + 2 * np.pi * (np.arange(SIDES) + 0.5) / SIDES
+    return np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
 @dataclass(frozen=True, eq=False)
 class Problem:
     t0: float
@@ -88,9 +99,10 @@ class _Rows:
         self.blocks: list[np.ndarray] = []
         self.rhs: list[np.ndarray] = []
 
-    def _polygon(self, w: np.ndarray, o: np.ndarray, centre) -> tuple[np.ndarray, np.ndarray]:
-        """Rows (P*K, n) of n_k . (w @ X + o - centre) and their constant parts."""
-        e = _NORMALS  # (K, 2)
+    def _polygon(self, w: np.ndarray, o: np.ndarray, centre,
+                 e: np.ndarray = _NORMALS) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (P*K, n) of n_k . (w @ X + o - centre) and their constant
+        parts, for the polygon with outward normals e (K, 2)."""
         p, k = len(w), len(e)
         rows = np.zeros((p, k, self.n))
         rows[:, :, :self.f] = w[:, None, :] * e[None, :, 0, None]
@@ -100,12 +112,12 @@ class _Rows:
         return rows, const
 
     def within(self, w: np.ndarray, o: np.ndarray, centre: np.ndarray, radius,
-               soft: bool = False) -> None:
+               soft: bool = False, normals: np.ndarray = _NORMALS) -> None:
         """Points w @ X + o (w: (P, F), o: (P, 2)) inside the inscribed polygon
         of radius ``radius`` around ``centre`` ((2,) or (P, 2))."""
         if len(w) == 0:
             return
-        rows, const = self._polygon(w, o, centre)
+        rows, const = self._polygon(w, o, centre, normals)
         if soft:
             rows[:, :, -1] = -1.0
         p, k = const.shape
@@ -246,6 +258,7 @@ def solve(pb: Problem) -> Solution:
     # staying near (the access robot, or a relay)
     for traj, reach in pb.near:
         bound = max(reach - pb.range_margin, 0.0)
+        normals = _towards(np.asarray(pb.goal, float) - traj.end_state()[0])
         cuts = [b for b in traj.breaks.tolist() if pb.t0 < b < t_end] + [t_end]
         t = pb.t0
         for cut in cuts:
@@ -253,7 +266,7 @@ def solve(pb: Problem) -> Solution:
                 q, q0 = maps[j]
                 bz = piece_map(d, dt)
                 rows.within(mul(bz, q), mul(bz, q0), _traj_points(traj, pb.t0 + j * h + d, dt),
-                            bound, soft=soft)
+                            bound, soft=soft, normals=normals)
             t = cut
         tail = [b for b in traj.breaks.tolist() if b > t_end] + [np.inf]
         t = t_end
@@ -263,7 +276,7 @@ def solve(pb: Problem) -> Solution:
             else:
                 centre = _traj_points(traj, t, cut - t)
             rows.within(np.repeat(e_end, len(centre), 0), np.zeros((len(centre), 2)), centre,
-                        bound, soft=soft)
+                        bound, soft=soft, normals=normals)
             t = cut
 
     # cost: 0.5 z'Hz + f'z over z = (X_x, X_y[, slack])

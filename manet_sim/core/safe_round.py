@@ -34,6 +34,7 @@ from .separation import canonical
 from .trajectory import Trajectory, resting
 
 Status = Literal["ok", "relaxed", "kept", "blocked"]
+RELAY_GAIN = 1e-3  # m^2 of cost a relay must save over the access robot
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
 
 
@@ -165,7 +166,10 @@ def decide(inp: RoundInputs) -> RoundDecision:
         sol = solve(_with(base, near=near))
         solves += 1
         rows += sol.rows
-        if sol.ok and (best is None or sol.cost < best[0].cost):
+        # a relay must do better than the access robot by more than a tie: a
+        # robot that can stay near its parent does, and leaves itself free
+        # to be the relay of a sibling that cannot (PLAN.near)
+        if sol.ok and (best is None or sol.cost < best[0].cost - RELAY_GAIN):
             best = (sol, robot)
     if best is not None:
         return RoundDecision("ok", best[0].trajectory, near=best[1], avoided=tuple(avoided),
