@@ -82,6 +82,7 @@ class RoundLog:
 
     def __init__(self):
         self.rows: list[tuple] = []
+        self.resent = 0  # PLANs sent again because a neighbour's PLAN showed it lacked them
 
     def record(self, robot: int, round_: int, t_start: float, t_ready: float, status: str,
                waited: int, missing: int, seconds: float, iterations: int, violation: float,
@@ -96,10 +97,12 @@ class RoundLog:
     def solver_stats(self) -> dict:
         """solves, median and p90 solve time (ms, wall clock), failures (no
         plan met every constraint: relaxed, fallback, braking or failed), relaxed rounds,
-        and stale rounds (a predecessor's plan for the round never came)."""
+        stale rounds (a predecessor's plan for the round never came), and
+        PLANs resent (``safe``: answers to neighbours that lacked one)."""
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
-                    "relaxed": 0, "stale_rounds": 0, "max_violation": None}
+                    "relaxed": 0, "stale_rounds": 0, "max_violation": None,
+                    "resent": self.resent}
         ms = np.array([r[7] for r in self.rows])
         return {"solves": len(self.rows),
                 "median_ms": round(float(np.median(ms)), 3),
@@ -107,7 +110,8 @@ class RoundLog:
                 "failures": sum(r[4] != "ok" for r in self.rows),
                 "relaxed": sum(r[4] == "relaxed" for r in self.rows),
                 "stale_rounds": sum(r[6] > 0 for r in self.rows),
-                "max_violation": float(max(r[9] for r in self.rows))}
+                "max_violation": float(max(r[9] for r in self.rows)),
+                "resent": self.resent}
 
 
 @dataclass

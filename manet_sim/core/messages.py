@@ -42,3 +42,6 @@ class Plan:
     trajectory: object  # core.trajectory.Trajectory
     distress: bool = False  # no feasible plan this round: robots ranked before it keep clear
     near: RobotId | None = None  # the robot this plan stays in radio range of, if any
+    # robots whose plan of the previous round the sender held when it decided this
+    # one (None: not said); a robot missing from it re-sends its plan
+    holds: tuple | None = None

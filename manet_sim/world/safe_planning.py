@@ -34,6 +34,8 @@ from .planning import TreeView, handover_candidates
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
+RECENT_BEACON = 0.5  # rounds; a beacon heard this recently shows the robot was in range
+RESEND_GAP = 0.05  # s between two answers to PLANs that did not hold this robot's
 AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
 
 
@@ -112,6 +114,8 @@ class SafeRoundPlanner(TreeView):
         self._positions: dict[int, np.ndarray] = {}  # round -> own position at its commit
         self._round_seq: int | None = None
         self._own_near = None  # whom the committed trajectory stays near (its PLANs say so)
+        self._last_plan: Plan | None = None  # the newest PLAN sent
+        self._resent_at = -np.inf
 
     # --- what the robot announces ---------------------------------------------
 
@@ -119,7 +123,8 @@ class SafeRoundPlanner(TreeView):
         """The committed trajectory before the first round: at rest at the start."""
         me = self.agent.index
         traj = self.agent.kinematics.trajectory[me]
-        self.agent.send(Plan(self.agent.id, k - 1, traj))
+        self._last_plan = Plan(self.agent.id, k - 1, traj)
+        self.agent.send(self._last_plan)
 
     # --- the radio ---------------------------------------------------------------
 
@@ -132,10 +137,29 @@ class SafeRoundPlanner(TreeView):
         if msg.round >= self.latest.get(j, msg.round):
             self.near_of[j] = msg.near
         self.latest[j] = max(msg.round, self.latest.get(j, msg.round))
+        self._answer_if_unheard(msg)
         if self._waiting is not None:
             k, j_wait, event = self._waiting
             if msg.round == k and j == j_wait and not event.triggered:
                 event.succeed()
+
+    def _answer_if_unheard(self, msg: Plan) -> None:
+        """A neighbour's PLAN says which robots' previous plans it held. If
+        this robot is not among them although it sent one, every copy was
+        lost on the way (it is in range now: this PLAN came), so it sends
+        its newest plan again, at most once per RESEND_GAP. That gives the
+        neighbour this robot's plan, or at least the knowledge that it is
+        near, before its next round (docs/safety.md, loss)."""
+        if msg.holds is None or self.agent.id in msg.holds or self._last_plan is None:
+            return
+        if msg.round - 1 > self._last_plan.round:
+            return  # nothing of that round to answer with
+        now = self.env.now
+        if now - self._resent_at < RESEND_GAP:
+            return
+        self._resent_at = now
+        self.log.resent += 1
+        self.agent.send(self._last_plan)
 
     # --- the rounds --------------------------------------------------------------
 
@@ -196,7 +220,10 @@ class SafeRoundPlanner(TreeView):
         self.round_k = k
         self._round_seq = max(agent.announced_at, default=None)  # the beacon this round ranks on
         own = agent.kinematics.trajectory[me]
-        agent.send(Plan(agent.id, k - 1, own, near=self._own_near))  # the mid copy
+        mid = Plan(agent.id, k - 1, own, near=self._own_near)  # holds: said with the first copy
+        agent.send(mid)  # the mid copy
+        if self._last_plan is None or self._last_plan.round < k - 1:
+            self._last_plan = mid
         t_commit = agent.clock.sim_time(agent.clock.local(t_start) + self.commit_offset)
         deadline = t_commit - self.cfg.compute_time
         earliest = min(t_start + self.delay_bound + AFTER_DELIVERY, deadline)
@@ -218,7 +245,7 @@ class SafeRoundPlanner(TreeView):
             return
         access = self._access()  # the routing view now, after this round's SYNC
         missing = int(access is not None and waited and k not in self.plans.get(access, {}))
-        inputs = self._inputs(k, t_commit, access)
+        inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
         decision = decide(inputs)
         seconds = time.perf_counter() - started
@@ -229,7 +256,10 @@ class SafeRoundPlanner(TreeView):
         kept = decision.trajectory is agent.kinematics.trajectory[me]
         if not kept:
             self._own_near = None if decision.near is None else self.team[decision.near].id
-        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near)
+        holds = tuple(self.team[nb.index].id for nb in inputs.neighbours
+                      if nb.previous is not None)
+        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near, holds=holds)
+        self._last_plan = plan
         agent.send(plan)
         for copy in range(1, self.cfg.plan_copies):
             env.timeout(copy * self.cfg.copy_gap).callbacks.append(
@@ -246,6 +276,17 @@ class SafeRoundPlanner(TreeView):
         self.log.record(me, k, t_start, t_commit, decision.status, waited, missing, seconds,
                         decision.solves, decision.slack, len(decision.avoided),
                         int(decision.near is not None))
+
+    def _heard_since(self, j: int, k: int, t_start: float) -> bool:
+        """Robot j was in radio range lately although every copy of its
+        round-(k - 1) plan failed to come: its round-k PLAN came (sent after
+        the missing mid copy), or one of its beacons came less than
+        RECENT_BEACON rounds before this round began. Then "not heard" does
+        not mean "out of range" (docs/safety.md, loss)."""
+        if self.latest.get(j, -1) >= k:
+            return True
+        info = self.agent.neighbours.get(self.team[j].id)
+        return info is not None and info.heard_at >= t_start - RECENT_BEACON * self.time.Tc
 
     def _should_have_heard(self, j: int, latest: Trajectory, missed: int, t_commit: float,
                            k: int) -> bool:
@@ -266,7 +307,8 @@ class SafeRoundPlanner(TreeView):
                 return False
         return True
 
-    def _inputs(self, k: int, t_commit: float, access: int | None) -> RoundInputs:
+    def _inputs(self, k: int, t_start: float, t_commit: float,
+                access: int | None) -> RoundInputs:
         agent = self.agent
         me = agent.index
         params = agent.spec.params
@@ -283,6 +325,8 @@ class SafeRoundPlanner(TreeView):
             latest_round = self.latest.get(j)
             latest = rounds.get(latest_round) if latest_round is not None else None
             expected = j in sensed
+            if not expected and previous is None:
+                expected = self._heard_since(j, k, t_start)
             if not expected and latest is not None and previous is None:
                 expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
             neighbours.append(Neighbour(

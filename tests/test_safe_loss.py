@@ -1,0 +1,88 @@
+"""The safe planner under loss: "not heard" is read as "out of range" only
+when nothing at all says the neighbour was near (docs/safety.md, loss)."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+import manet_sim
+import manet_sim.world.safe_planning as sp
+
+PAPER_16 = Path(__file__).resolve().parents[1] / "scenarios" / "paper-16-robots.yaml"
+
+
+def lossy(loss=0.3, t_max=8.0):
+    base = manet_sim.load_scenario(PAPER_16)
+    return dataclasses.replace(base, radio=dataclasses.replace(base.radio, loss=loss),
+                               time=dataclasses.replace(base.time, t_max=t_max))
+
+
+def test_a_neighbour_heard_lately_whose_plan_was_lost_blocks_the_round(monkeypatch):
+    """Every time a robot lacks a neighbour's previous plan although it
+    holds the neighbour's PLAN of this round, or one of its beacons of the
+    last half round, the neighbour counts as expected, and the round keeps
+    the committed trajectory. Some of those cases are seen by nothing else
+    (not sensed, not predicted in range): without this rule they would
+    have been skipped."""
+    cases, only_by_hearing, unsafe = [], [], []
+    original_inputs = sp.SafeRoundPlanner._inputs
+    original_should = sp.SafeRoundPlanner._should_have_heard
+
+    def inputs(self, k, t_start, t_commit, access):
+        inp = original_inputs(self, k, t_start, t_commit, access)
+        sensed = set(self._sensed(self.agent.index).tolist())
+        for nb in inp.neighbours:
+            if nb.previous is not None:
+                continue
+            info = self.agent.neighbours.get(self.team[nb.index].id)
+            heard = self.latest.get(nb.index, -1) >= k or (
+                info is not None and info.heard_at >= t_start - sp.RECENT_BEACON * self.time.Tc)
+            if heard:
+                cases.append((k, self.agent.index, nb.index))
+                if not nb.expected:
+                    unsafe.append((k, self.agent.index, nb.index))
+                latest = self.latest.get(nb.index)
+                predicted = latest is not None and original_should(
+                    self, nb.index, self.plans[nb.index][latest], latest + 1, t_commit, k) \
+                    if latest is not None and latest in self.plans.get(nb.index, {}) else False
+                if nb.index not in sensed and not predicted:
+                    only_by_hearing.append((k, self.agent.index, nb.index))
+        return inp
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", inputs)
+    s = manet_sim.simulate(lossy()).summary
+    assert cases and not unsafe
+    assert only_by_hearing  # the rule is what catches these
+    assert s["collisions"] == 0
+
+
+def test_a_robot_missing_from_a_neighbours_plan_sends_its_own_again(monkeypatch):
+    """A PLAN whose ``holds`` leaves out a robot that had sent one makes that
+    robot send its newest plan again, at most once per RESEND_GAP; a PLAN
+    that holds it changes nothing."""
+    answers = []  # (time, robot, answered the PLAN of, it was held)
+    original = sp.SafeRoundPlanner._answer_if_unheard
+
+    def spy(self, msg):
+        before = self.log.resent
+        original(self, msg)
+        if self.log.resent > before:
+            answers.append((self.env.now, self.agent.id, msg.robot,
+                            msg.holds is not None and self.agent.id in msg.holds))
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_answer_if_unheard", spy)
+    s = manet_sim.simulate(lossy()).summary
+    assert answers and s["solver"]["resent"] == len(answers)
+    assert not any(held for *_, held in answers)
+    by_robot = {}
+    for t, robot, *_ in answers:
+        by_robot.setdefault(robot, []).append(t)
+    for times in by_robot.values():
+        assert np.all(np.diff(times) >= sp.RESEND_GAP - 1e-12)
+
+
+def test_without_loss_a_plan_holds_every_neighbour_in_range():
+    """No loss: every PLAN lists the robots in range whose plans it got, so
+    answers are rare (only robots that just came into range)."""
+    s = manet_sim.simulate(lossy(loss=0.0)).summary
+    assert s["solver"]["resent"] <= 0.01 * s["traffic"]["PLAN"]["sent"]
