@@ -11,7 +11,10 @@ each fault below as overrides on one base scenario:
 - none; uniform delays of 1-20 ms; exponential jitter of mean 20 ms;
   Bernoulli loss of 10 % and 20 %; bursty loss (p_bad 0.05, p_good 0.25);
 - the middle robot, id (N + 1) // 2, failing (coasting) at a third of the
-  direct travel time; the leader failing the same way.
+  direct travel time; the leader failing the same way;
+- the middle robot failing with ``mode: brake`` (an emergency stop, outside
+  the guarantee): its rows are reported apart, with the margin it would
+  take (the deepest intrusion), and are left out of the totals.
 
 The same layout under `direct` (straight to the goal, collisions ignored)
 runs once per case with no fault: its travel time is the lower bound the
@@ -82,7 +85,12 @@ def faults(case: Case, direct_s: float) -> dict[str, dict]:
         "burst 0.05/0.25": {"radio.burst": {"p_bad": 0.05, "p_good": 0.25}},
         f"robot {middle} fails": {"events": [{"t": t_fail, "fail": middle}]},
         "leader fails": {"events": [{"t": t_fail, "fail": 1}]},
+        BRAKE: {"events": [{"t": t_fail, "fail": middle, "mode": "brake"}]},
     }
+
+
+# outside the guarantee (docs/safety.md): reported on their own, not in the totals
+BRAKE = "middle robot fails, brake"
 
 
 QUICK_FAULTS = ("none", "loss 10%")
@@ -236,7 +244,7 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
     for fam in families:
         rows = []
         sizes = list(dict.fromkeys(c.count for c in bound if c.family == fam))
-        fam_recs, fam_direct = [], []
+        fam_recs, fam_direct, fam_keys = [], [], []
         for n in sizes:
             group = [c for c in bound if c.family == fam and c.count == n]
             for fault in dict.fromkeys(k[1] for k in jobs if k[0] in group):
@@ -247,11 +255,20 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
                 rows.append(row(f"{fam}/{n}{seeds}", fault, rs, ds))
                 fam_recs += rs
                 fam_direct += ds
-        all_recs += list(zip(fam_recs, fam_direct))
+                fam_keys += [fault] * len(rs)
         sections.append((fam, rows))
-        summary_rows.append(row(fam, "all", fam_recs, fam_direct))
+        kept = [(r, d) for r, d, k in zip(fam_recs, fam_direct, fam_keys) if k != BRAKE]
+        summary_rows.append(row(fam, "all (coast)", *map(list, zip(*kept))))
+        all_recs += kept
     if all_recs:
-        summary_rows.append(row("total", "all", *map(list, zip(*all_recs))))
+        summary_rows.append(row("total", "all (coast)", *map(list, zip(*all_recs))))
+    brake = [r for (c, fault), r in recs.items() if fault == BRAKE and not r["error"]]
+    depth = [-r["clearance"] for r in brake if r["clearance"] is not None]
+    brake_line = (f"Under `mode: brake` (middle robot, {len(brake)} runs): "
+                  f"{sum(r['collisions'] for r in brake)} collisions in "
+                  f"{sum(bool(r['collisions']) for r in brake)} runs; the margin it would take "
+                  f"(deepest intrusion below R_i + R_j) is {max(max(depth), 0.0):.3f} m."
+                  if depth else "")
     command = "python benchmarks/safety.py" + "".join(
         f" {shlex.quote(a)}" for a in (sys.argv[1:] if argv is None else argv))
     ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
@@ -260,6 +277,8 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
     for fam, rows in sections:
         print(f"\n## {fam}\n\n{text_table(head, rows)}")
     print(f"\n## summary\n\n{text_table(head, summary_rows)}")
+    if brake_line:
+        print(f"\n{brake_line}")
     bad = []
     for (c, fault), r in recs.items():
         where = f"{c.family} N={c.count} seed={c.seed} fault={fault!r}"
@@ -267,7 +286,7 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
             bad.append(f"ERROR      {where}: {r['error']}")
             continue
         if r["collisions"]:
-            bad.append(f"COLLISION  {where}: {r['collisions']} pair(s) {r['collision_pairs']}, "
+            bad.append(f"{'BRAKE COL.' if fault == BRAKE else 'COLLISION '} {where}: {r['collisions']} pair(s) {r['collision_pairs']}, "
                        f"least distance - (Ri+Rj) {r['clearance']:.3f} m")
         if r["stuck"]:
             bad.append(f"DEADLOCK   {where}: robots {r['stuck']} not arrived by t_max "
@@ -287,7 +306,10 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
                  f"{wall:.0f} s. See `benchmarks/safety.py` for the cases and faults.", ""]
         for fam, rows in sections:
             parts += [f"## {fam}", "", md_table(head, rows), ""]
-        parts += ["## Summary", "", md_table(head, summary_rows), ""]
+        parts += ["## Summary", "", "Rows marked *coast* leave out the brake runs, which are "
+                  "outside the guarantee (docs/safety.md).", "", md_table(head, summary_rows), ""]
+        if brake_line:
+            parts += ["## Crash with an emergency stop", "", brake_line, ""]
         parts += ["## Runs that collided or deadlocked", ""]
         parts += [f"- `{line}`" for line in bad] or ["None."]
         Path(args.markdown).write_text("\n".join(parts) + "\n", encoding="utf-8")

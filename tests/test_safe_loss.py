@@ -59,8 +59,8 @@ def test_a_neighbour_heard_lately_whose_plan_was_lost_blocks_the_round(monkeypat
 
 def test_a_robot_missing_from_a_neighbours_plan_sends_its_own_again(monkeypatch):
     """A PLAN whose ``holds`` leaves out a robot that had sent one makes that
-    robot send its newest plan again, at most once per RESEND_GAP; a PLAN
-    that holds it changes nothing."""
+    robot send its newest plan again (ANSWER_COPIES times), at most once per
+    RESEND_GAP; a PLAN that holds it changes nothing."""
     answers = []  # (time, robot, answered the PLAN of, it was held)
     original = sp.SafeRoundPlanner._answer_if_unheard
 
@@ -72,7 +72,7 @@ def test_a_robot_missing_from_a_neighbours_plan_sends_its_own_again(monkeypatch)
                             msg.holds is not None and self.agent.id in msg.holds))
     monkeypatch.setattr(sp.SafeRoundPlanner, "_answer_if_unheard", spy)
     s = manet_sim.simulate(lossy()).summary
-    assert answers and s["solver"]["resent"] == len(answers)
+    assert answers and s["solver"]["resent"] == sp.ANSWER_COPIES * len(answers)
     assert not any(held for *_, held in answers)
     by_robot = {}
     for t, robot, *_ in answers:

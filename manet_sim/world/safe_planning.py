@@ -35,6 +35,7 @@ from .planning import TreeView, handover_candidates
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
 RECENT_BEACON = 0.5  # rounds; a beacon heard this recently shows the robot was in range
+ANSWER_COPIES = 2  # times an answer is sent
 RESEND_GAP = 0.05  # s between two answers to PLANs that did not hold this robot's
 AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
 
@@ -146,8 +147,9 @@ class SafeRoundPlanner(TreeView):
     def _answer_if_unheard(self, msg: Plan) -> None:
         """A neighbour's PLAN says which robots' previous plans it held. If
         this robot is not among them although it sent one, every copy was
-        lost on the way (it is in range now: this PLAN came), so it sends
-        its newest plan again, at most once per RESEND_GAP. That gives the
+        lost or the two were out of range then; they are in range now (this
+        PLAN came), so it sends its newest plan again, ANSWER_COPIES times
+        ``copy_gap`` apart, at most once per RESEND_GAP. That gives the
         neighbour this robot's plan, or at least the knowledge that it is
         near, before its next round (docs/safety.md, loss)."""
         if msg.holds is None or self.agent.id in msg.holds or self._last_plan is None:
@@ -158,8 +160,12 @@ class SafeRoundPlanner(TreeView):
         if now - self._resent_at < RESEND_GAP:
             return
         self._resent_at = now
-        self.log.resent += 1
-        self.agent.send(self._last_plan)
+        plan = self._last_plan
+        self.log.resent += ANSWER_COPIES
+        self.agent.send(plan)
+        for copy in range(1, ANSWER_COPIES):
+            self.env.timeout(copy * self.cfg.copy_gap).callbacks.append(
+                lambda _, plan=plan: self.agent.send(plan))
 
     # --- the rounds --------------------------------------------------------------
 
