@@ -48,6 +48,7 @@ from pathlib import Path
 import manet_sim  # before numpy: one BLAS thread
 from manet_sim.scenario.model import PROFILES
 
+ROOT = Path(__file__).resolve().parents[1]
 SPACING = 1.5
 RADIUS = 0.15  # robot_defaults.radius, written out so that the pair sum is known
 BASE = {"name": "safety", "leader": 1, "algorithm": "adaptive",
@@ -233,11 +234,50 @@ def main(argv=None) -> int:
         print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
               file=sys.stderr)
         recs = execute(pool, jobs, weight=lambda k: k[0].count ** 2 * jobs[k]["time"]["t_max"])
+    # the sweep file runs the default (safe) profile
+    paper16 = None if args.quick or args.only or args.profile != "safe" else \
+        paper_16_delays(args)
     wall = time.perf_counter() - started
-    return report(args, cases, bound, jobs, recs, wall, argv)
+    return report(args, cases, bound, jobs, recs, wall, argv, paper16)
 
 
-def report(args, cases, bound, jobs, recs, wall, argv) -> int:
+SWEEP = ROOT / "scenarios" / "sweeps" / "safe-16-delays.yaml"
+
+
+def paper_16_delays(args) -> list[str]:
+    """The 16-robot scenario, `adaptive`, 10 seeds of uniform 1-20 ms
+    delays (the sweep file): one table row per seed and the mean."""
+    import json
+    import shutil
+    import subprocess
+    out = ROOT / "runs" / "safety" / "safe-16-delays"
+    if out.exists():
+        shutil.rmtree(out)
+    cmd = [sys.executable, "-m", "manet_sim", "sweep", str(SWEEP), "--out", str(out),
+           "--workers", str(args.workers)]
+    print("$ manet-sim " + " ".join(cmd[3:]), file=sys.stderr)
+    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
+    lines = (out / "results.jsonl").read_text(encoding="utf-8").splitlines()
+    recs = [json.loads(line) for line in lines if line.strip()]
+    recs.sort(key=lambda r: r["replicate"])
+    rows = []
+    for r in recs:
+        s = r["summary"] or {}
+        rows.append([str(r["replicate"]), str(r["seed"]), "yes" if s.get("feasible") else "no",
+                     str(s.get("collisions")), _fmt(s.get("travel_time_s")),
+                     _fmt(s.get("comm_failure_pct"))])
+    ok = [r["summary"] for r in recs if r["summary"]]
+    rows.append(["mean", "", f"{sum(bool(s['feasible']) for s in ok)}/{len(ok)}",
+                 str(sum(s["collisions"] for s in ok)),
+                 _fmt(_mean([s["travel_time_s"] for s in ok])),
+                 _fmt(_mean([s["comm_failure_pct"] for s in ok]))])
+    return rows
+
+
+PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", "comm failure %"]
+
+
+def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     families = list(dict.fromkeys(c.family for c in bound))
     sections, summary_rows = [], []
     all_recs = []
@@ -279,6 +319,9 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
     print(f"\n## summary\n\n{text_table(head, summary_rows)}")
     if brake_line:
         print(f"\n{brake_line}")
+    if paper16:
+        print(f"\n## paper-16, adaptive, uniform 1-20 ms delays\n\n"
+              f"{text_table(PAPER16_HEAD, paper16)}")
     bad = []
     for (c, fault), r in recs.items():
         where = f"{c.family} N={c.count} seed={c.seed} fault={fault!r}"
@@ -310,6 +353,11 @@ def report(args, cases, bound, jobs, recs, wall, argv) -> int:
                   "outside the guarantee (docs/safety.md).", "", md_table(head, summary_rows), ""]
         if brake_line:
             parts += ["## Crash with an emergency stop", "", brake_line, ""]
+        if paper16:
+            parts += ["## The 16-robot scenario under delays", "",
+                      "`scenarios/paper-16-robots.yaml`, `adaptive`, uniform 1-20 ms delays, "
+                      f"10 seeds (`manet-sim sweep {SWEEP.relative_to(ROOT)}`):", "",
+                      md_table(PAPER16_HEAD, paper16), ""]
         parts += ["## Runs that collided or deadlocked", ""]
         parts += [f"- `{line}`" for line in bad] or ["None."]
         Path(args.markdown).write_text("\n".join(parts) + "\n", encoding="utf-8")
