@@ -1,5 +1,7 @@
-"""The safe planner under loss: "not heard" is read as "out of range" only
-when nothing at all says the neighbour was near (docs/safety.md, loss)."""
+"""The safe planner's shell with lost and late messages: "not heard" is read
+as "out of range" only when nothing at all says the neighbour was near
+(docs/safety.md, loss), and a robot plans against the newest plan of its
+access robot whenever it comes in time."""
 
 import dataclasses
 from pathlib import Path
@@ -86,3 +88,34 @@ def test_without_loss_a_plan_holds_every_neighbour_in_range():
     answers are rare (only robots that just came into range)."""
     s = manet_sim.simulate(lossy(loss=0.0)).summary
     assert s["solver"]["resent"] <= 0.01 * s["traffic"]["PLAN"]["sent"]
+
+
+def test_a_robot_plans_against_its_access_robots_plan_whenever_it_comes_in_time(monkeypatch):
+    """The access robot may change while a robot waits for its plan (a SYNC
+    arrives); the robot then waits for the new access robot's plan. So no
+    robot decides without the round's plan of an access robot that plans
+    before it while that plan was still to come before the deadline."""
+    scenario = lossy(loss=0.0, t_max=12.0)
+    scenario = dataclasses.replace(scenario, radio=dataclasses.replace(
+        scenario.radio, delay=manet_sim.scenario.model.UniformDelay(low=0.001, high=0.02)))
+    arrivals, decisions = {}, []
+    on_plan, inputs = sp.SafeRoundPlanner.on_plan, sp.SafeRoundPlanner._inputs
+
+    def spy_plan(self, msg):
+        arrivals.setdefault((self.agent.index, self._index_of[msg.robot], msg.round),
+                            self.env.now)
+        return on_plan(self, msg)
+
+    def spy_inputs(self, k, t_start, t_commit, access):
+        if access is not None and self._plans_before_me(access):
+            decisions.append((self.agent.index, access, k, self.env.now,
+                              t_commit - self.cfg.compute_time))
+        return inputs(self, k, t_start, t_commit, access)
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "on_plan", spy_plan)
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", spy_inputs)
+    manet_sim.simulate(scenario)
+    assert len(decisions) > 100
+    late = [(me, acc, k) for me, acc, k, now, deadline in decisions
+            if now < arrivals.get((me, acc, k), np.inf) <= deadline]
+    assert not late

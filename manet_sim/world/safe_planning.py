@@ -12,8 +12,10 @@ S = ``wait_fraction`` Tc) runs in four steps:
    round-k PLAN of the robot whose range it must keep (its access robot
    under `adaptive`, the first tree's under `fixed-topology`, none under
    `collision-only`) when that robot plans before it (Algorithm 3).
-3. It reads its routing view then (not at t_k: this round's SYNC has
-   arrived by now) and hands what it holds to ``core.safe_round.decide``.
+   The routing view is read then (not at t_k: this round's SYNC has
+   arrived by now); if a SYNC changes the access robot during the wait, it
+   waits for the new one's plan instead.
+3. It hands what it holds to ``core.safe_round.decide``.
    After ``compute_time`` it broadcasts the decision as its round-k PLAN.
 4. At T_k it switches to the decided trajectory.
 """
@@ -141,7 +143,8 @@ class SafeRoundPlanner(TreeView):
         self._answer_if_unheard(msg)
         if self._waiting is not None:
             k, j_wait, event = self._waiting
-            if msg.round == k and j == j_wait and not event.triggered:
+            # the robot waited for, or the access robot now (a SYNC came meanwhile)
+            if msg.round == k and not event.triggered and (j == j_wait or j == self._access()):
                 event.succeed()
 
     def _answer_if_unheard(self, msg: Plan) -> None:
@@ -238,18 +241,21 @@ class SafeRoundPlanner(TreeView):
             del self._positions[old]
         if earliest > env.now:
             yield env.timeout(earliest - env.now)
-        access = self._access()
         waited = 0
-        if access is not None and self._plans_before_me(access) and \
-                k not in self.plans.get(access, {}) and deadline > env.now:
+        while True:  # the routing view may change while it waits: wait for the new one
+            access = self._access()
+            if access is None or not self._plans_before_me(access) or \
+                    k in self.plans.get(access, {}) or deadline <= env.now:
+                break
             waited = 1
             event = env.event()
             self._waiting = (k, access, event)
             yield env.any_of([event, env.timeout(deadline - env.now)])
             self._waiting = None
+            if not agent.alive:
+                return
         if not agent.alive:
             return
-        access = self._access()  # the routing view now, after this round's SYNC
         missing = int(access is not None and waited and k not in self.plans.get(access, {}))
         inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
