@@ -1,13 +1,26 @@
-"""Solve times of the planner's problem P_n, and the wall time of scenario 1.
+"""Solve times of the planner's problem P_n on both paths, the QP solvers
+compared on the safe path's own instances, and the wall time of scenario 1.
 
-Random instances: a robot somewhere along its way (speed and acceleration
-within limits) with a goal 2–10 m off, and 0–3 higher-priority neighbours
-on straight runs that cross its way 1–3 m ahead. Each instance is solved
-cold (no previous plan); the robot then follows the plan for Tc and the next
-problem is solved warm (from the previous plan), as in a planning round. The
-table gives median, p90 and p99 solve times in ms on one core and the share
-of solves that ended feasible. Then scenario 1 is simulated end to end
-(world and metrics, no files, no plots) under each algorithm.
+Random situations: a robot somewhere along its way (speed and acceleration
+within limits) with a goal 2-10 m off, and 0-3 neighbours on straight runs
+that cross its way 1-3 m ahead. The same situations go to both paths:
+
+* `paper` (SLSQP, ``core.planner``): the neighbours are higher-priority
+  robots to keep 0.3 m from; each situation is solved cold (no previous
+  plan), then, after following the plan for Tc, warm (from it);
+* `safe` (a QP, ``core.corridor``, solved by DAQP): the robot is committed
+  to braking from its state, the separating lines come from that and each
+  neighbour's run (``core.separation``), and the plan is leashed to 1.1 m.
+
+The table gives median, p90 and p99 solve times in ms on one core and the
+share of solves that ended feasible, per path, knots and neighbours.
+
+Then the QP solvers: every QP the safe path built above (knots 4 and 8) is
+solved again by DAQP, quadprog, OSQP and Clarabel (those installed:
+``pip install -e '.[bench]'``), timing the solver call alone, with the
+objective each reaches against DAQP's and the largest row violation.
+Last, scenario 1 is simulated end to end (world and metrics, no files, no
+plots) under each algorithm.
 
     python benchmarks/planner_solve.py [--instances 200]
 """
@@ -22,8 +35,11 @@ from pathlib import Path
 import numpy as np
 
 import manet_sim
-from manet_sim.core.motion import direct_trajectory
+from manet_sim.core import corridor
+from manet_sim.core.motion import braking_trajectory, direct_trajectory
 from manet_sim.core.planner import Problem, solve
+from manet_sim.core.safe_round import THRESHOLD
+from manet_sim.core.separation import canonical
 
 ROOT = Path(__file__).resolve().parents[1]
 TP, TC = 2.0, 0.5
@@ -62,6 +78,148 @@ def solve_times(knots: int, neighbours: int, count: int, seed: int):
     return np.array(cold) * 1e3, np.array(warm) * 1e3, ok_cold / count, ok_warm / count
 
 
+R = 0.15
+LEASH = 1.1  # the leash of docs/safety.md at the paper's parameters
+
+
+def safe_problem(pb: Problem, knots: int) -> corridor.Problem:
+    """The same situation for the safe path: committed to braking from its
+    state, with a separating line family against each neighbour's run."""
+    own = braking_trajectory(pb.position, pb.velocity, 1.0, pb.t0)
+    lines = []
+    for i, (traj, _gap) in enumerate(pb.avoid):
+        found = canonical(0, i + 1, own, traj, R, R, max(own.t_start, traj.t_start), THRESHOLD,
+                          needed_from=pb.t0)
+        if found is not None:
+            lines.append(tuple(found))
+    return corridor.Problem(pb.t0, pb.position, pb.velocity, pb.acceleration, pb.goal, TP, knots,
+                            1.0, 1.0, R, leash=LEASH, lines=tuple(lines))
+
+
+class Recorder:
+    """Wraps daqp.solve: keeps every QP it is given and the solver's own time."""
+
+    def __init__(self):
+        import daqp
+        self.daqp = daqp
+        self.original = daqp.solve
+        self.qps: list[tuple] = []
+
+    def __enter__(self):
+        def solve_and_keep(H, f, A, b, bl, sense):
+            self.qps.append((H.copy(), f.copy(), A.copy(), b.copy()))
+            return self.original(H, f, A, b, bl, sense)
+        self.daqp.solve = solve_and_keep
+        return self
+
+    def __exit__(self, *exc):
+        self.daqp.solve = self.original
+
+
+def safe_solve_times(knots: int, neighbours: int, count: int, seed: int, recorder=None):
+    """The safe path on the situations ``solve_times`` uses (same seed)."""
+    rng = np.random.default_rng(seed)
+    ms, ok = [], 0
+    for _ in range(count):
+        pb = safe_problem(instance(rng, neighbours, knots), knots)
+        t0 = time.perf_counter()
+        sol = corridor.solve(pb)
+        ms.append((time.perf_counter() - t0) * 1e3)
+        ok += sol.ok
+    return np.array(ms), ok / count
+
+
+def solvers() -> dict:
+    """name -> function(H, f, A, b) -> (z or None, seconds of the solver call)."""
+    out = {}
+    import daqp
+    from scipy import sparse
+
+    def run_daqp(H, f, A, b):
+        bl = np.full(len(b), -1e30)
+        sense = np.zeros(len(b), dtype=np.int32)
+        t0 = time.perf_counter()
+        z, _fval, status, _info = daqp.solve(H, f, A, b, bl, sense)
+        dt = time.perf_counter() - t0
+        return (np.asarray(z) if status >= 1 else None), dt
+    out["DAQP"] = run_daqp
+    try:
+        import quadprog
+
+        def run_quadprog(H, f, A, b):
+            C, bb = np.ascontiguousarray(-A.T), np.ascontiguousarray(-b)
+            t0 = time.perf_counter()
+            try:
+                z = quadprog.solve_qp(H, -f, C, bb, 0)[0]
+            except ValueError:  # infeasible
+                z = None
+            return z, time.perf_counter() - t0
+        out["quadprog"] = run_quadprog
+    except ImportError:
+        pass
+    try:
+        import osqp
+
+        def run_osqp(H, f, A, b):
+            P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
+            t0 = time.perf_counter()
+            solver = osqp.OSQP()
+            solver.setup(P=P, q=f, A=Am, l=np.full(len(b), -np.inf), u=b, verbose=False,
+                         eps_abs=1e-7, eps_rel=1e-7, polishing=True, max_iter=20000)
+            res = solver.solve()
+            dt = time.perf_counter() - t0
+            good = res.info.status_val in (1, 2)  # solved, solved inaccurate
+            return (np.asarray(res.x) if good else None), dt
+        out["OSQP"] = run_osqp
+    except ImportError:
+        pass
+    try:
+        import clarabel
+
+        def run_clarabel(H, f, A, b):
+            P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
+            settings = clarabel.DefaultSettings()
+            settings.verbose = False
+            t0 = time.perf_counter()
+            solver = clarabel.DefaultSolver(P, f, Am, b, [clarabel.NonnegativeConeT(len(b))],
+                                            settings)
+            res = solver.solve()
+            dt = time.perf_counter() - t0
+            good = str(res.status) in ("Solved", "AlmostSolved")
+            return (np.asarray(res.x) if good else None), dt
+        out["Clarabel"] = run_clarabel
+    except ImportError:
+        pass
+    return out
+
+
+def compare_solvers(qps: list[tuple]) -> list[tuple]:
+    """Per solver: median, p90, p99 ms of the call, share solved, the largest
+    objective excess over DAQP's (relative) and the largest row violation."""
+    runs = solvers()
+    rows = []
+    reference = []
+    for H, f, A, b in qps:
+        z, _ = runs["DAQP"](H, f, A, b)
+        reference.append(None if z is None else 0.5 * z @ H @ z + f @ z)
+    for name, run in runs.items():
+        ms, solved, excess, worst = [], 0, 0.0, 0.0
+        for (H, f, A, b), ref in zip(qps, reference):
+            z, dt = run(H, f, A, b)
+            ms.append(dt * 1e3)
+            if z is None:
+                continue
+            solved += 1
+            worst = max(worst, float((A @ z - b).max()) if len(b) else 0.0)
+            if ref is not None:
+                obj = 0.5 * z @ H @ z + f @ z
+                excess = max(excess, (obj - ref) / max(1.0, abs(ref)))
+        ms = np.array(ms)
+        rows.append((name, np.median(ms), np.percentile(ms, 90), np.percentile(ms, 99),
+                     solved / len(qps), excess, worst))
+    return rows
+
+
 def scenario_1_wall_times(repeats: int = 3) -> dict:
     base = manet_sim.load_scenario(ROOT / "scenarios" / "paper-4-robots.yaml")
     out = {}
@@ -80,15 +238,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--instances", type=int, default=200)
     args = parser.parse_args()
-    print(f"{'knots':>5} {'nbrs':>4} {'start':>5} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} "
-          f"{'feasible':>8}")
-    for knots in (4, 8):
-        for neighbours in range(4):
-            cold, warm, ok_c, ok_w = solve_times(knots, neighbours, args.instances,
-                                                 seed=100 * knots + neighbours)
-            for label, ms, ok in (("cold", cold, ok_c), ("warm", warm, ok_w)):
-                print(f"{knots:>5} {neighbours:>4} {label:>5} {np.median(ms):>9.2f} "
-                      f"{np.percentile(ms, 90):>7.2f} {np.percentile(ms, 99):>7.2f} {ok:>8.1%}")
+    print(f"{'path':>12} {'knots':>5} {'nbrs':>4} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} "
+          f"{'feasible':>8} {'vs SLSQP warm':>13}")
+    with Recorder() as recorder:
+        for knots in (4, 8):
+            for neighbours in range(4):
+                seed = 100 * knots + neighbours
+                cold, warm, ok_c, ok_w = solve_times(knots, neighbours, args.instances, seed)
+                safe, ok_s = safe_solve_times(knots, neighbours, args.instances, seed)
+                for label, ms, ok in (("SLSQP cold", cold, ok_c), ("SLSQP warm", warm, ok_w),
+                                      ("safe QP", safe, ok_s)):
+                    ratio = np.median(warm) / np.median(ms)
+                    print(f"{label:>12} {knots:>5} {neighbours:>4} {np.median(ms):>9.2f} "
+                          f"{np.percentile(ms, 90):>7.2f} {np.percentile(ms, 99):>7.2f} "
+                          f"{ok:>8.1%} {ratio:>12.1f}x")
+    print()
+    print(f"QP solvers on the {len(recorder.qps)} QPs the safe path built above "
+          "(the solver call alone):")
+    print(f"{'solver':>9} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} {'solved':>7} "
+          f"{'obj. excess':>11} {'max violation':>13}")
+    for name, med, p90, p99, solved, excess, worst in compare_solvers(recorder.qps):
+        print(f"{name:>9} {med:>9.3f} {p90:>7.3f} {p99:>7.3f} {solved:>7.1%} {excess:>11.1e} "
+              f"{worst:>13.1e}")
     print()
     print("scenario 1, whole simulation (world + metrics), best of 3:")
     for algorithm, seconds in scenario_1_wall_times().items():
