@@ -23,11 +23,10 @@ from .core.geometry import in_range
 from .trace import NO_ACCESS, Trace
 
 
-def unit_disk_graph(trace: Trace, k: int) -> nx.Graph:
-    """The true communication graph at sample k: live robots, edges where
-    distance <= min(Rbar_i, Rbar_j). A failed robot is a node without edges."""
+def unit_disk_pairs(trace: Trace, k: int) -> np.ndarray:
+    """The edges (E, 2) of the true communication graph at sample k: pairs of
+    live robots at most min(Rbar_i, Rbar_j) apart, found with a k-d tree."""
     p = trace.pos[k]
-    n = len(trace.ids)
     pairs = cKDTree(p).query_pairs(float(trace.comm_range.max()) * (1 + 1e-9),
                                    output_type="ndarray")
     if len(pairs):
@@ -36,9 +35,15 @@ def unit_disk_graph(trace: Trace, k: int) -> nx.Graph:
         keep = in_range(d[:, 0] ** 2 + d[:, 1] ** 2, trace.comm_range[i], trace.comm_range[j])
         keep &= trace.alive[k, i] & trace.alive[k, j]
         pairs = pairs[keep]
+    return pairs
+
+
+def unit_disk_graph(trace: Trace, k: int) -> nx.Graph:
+    """The true communication graph at sample k: live robots, edges where
+    distance <= min(Rbar_i, Rbar_j). A failed robot is a node without edges."""
     graph = nx.Graph()
-    graph.add_nodes_from(range(n))
-    graph.add_edges_from(pairs.tolist())
+    graph.add_nodes_from(range(len(trace.ids)))
+    graph.add_edges_from(unit_disk_pairs(trace, k).tolist())
     return graph
 
 

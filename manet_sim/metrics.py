@@ -15,9 +15,12 @@ import struct
 
 import networkx as nx
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .checks import layer_stretch, unit_disk_graph
+from .core.geometry import in_range
 from .trace import NO_ACCESS, NO_LAYER, Trace
 
 LIMIT_SLACK = 1e-4  # relative slack on speeds and accelerations: the planner's check tolerance
@@ -58,7 +61,44 @@ def window(trace: Trace, t_end: float) -> np.ndarray:
 
 def disconnected(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray:
     """(K', N) bool: robot has no path to the leader in the unit-disk graph of
-    the true positions (edges where distance <= min(Rbar_i, Rbar_j))."""
+    the true positions (edges where distance <= min(Rbar_i, Rbar_j)).
+
+    All samples at once: each sample's team is shifted far along x so that
+    one k-d tree finds every sample's links and no link joins two samples,
+    and one ``scipy.sparse.csgraph`` call labels the components of the
+    K' N nodes. ``disconnected_reference`` is the per-sample networkx
+    version the tests compare it with; ``benchmarks/metrics_speed.py``
+    times both."""
+    samples = np.arange(len(trace.t)) if samples is None else np.asarray(samples)
+    n = len(trace.ids)
+    k_n = len(samples)
+    pos = trace.pos[samples]  # (K', N, 2)
+    reach = float(trace.comm_range.max()) * (1 + 1e-9)
+    lo, hi = pos[..., 0].min(), pos[..., 0].max()
+    stride = (hi - lo) + 4 * reach + 1.0
+    flat = pos.reshape(-1, 2).copy()
+    flat[:, 0] += np.repeat(np.arange(k_n) * stride, n)
+    pairs = cKDTree(flat).query_pairs(reach, output_type="ndarray")
+    alive = trace.alive[samples].reshape(-1)
+    if len(pairs):
+        a, b = pairs[:, 0], pairs[:, 1]
+        d = pos.reshape(-1, 2)[a] - pos.reshape(-1, 2)[b]
+        keep = in_range(d[:, 0] ** 2 + d[:, 1] ** 2, trace.comm_range[a % n],
+                        trace.comm_range[b % n]) & alive[a] & alive[b]
+        pairs = pairs[keep]
+    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])),
+                       shape=(k_n * n, k_n * n))
+    _, label = connected_components(graph, directed=False)
+    label = label.reshape(k_n, n)
+    leader = trace.leader[samples].astype(np.intp)
+    rows = np.arange(k_n)
+    out = label != label[rows, leader][:, None]
+    out[~trace.alive[samples][rows, leader]] = True
+    return out
+
+
+def disconnected_reference(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray:
+    """``disconnected`` computed with networkx, one graph per sample."""
     samples = np.arange(len(trace.t)) if samples is None else samples
     n = len(trace.ids)
     out = np.zeros((len(samples), n), dtype=bool)

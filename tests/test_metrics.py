@@ -7,6 +7,7 @@ from manet_sim.metrics import (
     arrival_times,
     broken_chains,
     disconnected,
+    disconnected_reference,
     failure_pct,
     proximity,
     summarize,
@@ -81,6 +82,21 @@ def test_links_use_the_smaller_range():
     tr = make_trace([0], pos, goal=[[0, 0], [2.5, 0]])
     tr.comm_range[:] = [3.0, 2.0]
     assert disconnected(tr).tolist() == [[False, True]]
+
+
+def test_connectivity_by_csgraph_is_the_networkx_answer():
+    # random teams at the edge of connectivity, some robots down, the leader
+    # moving around, mixed radio ranges: every sample, both agree robot by robot
+    rng = np.random.default_rng(7)
+    k, n = 60, 24
+    pos = rng.uniform(0, 12, size=(k, n, 2))
+    tr = make_trace(np.arange(k) * 0.1, pos, goal=np.zeros((n, 2)))
+    tr.comm_range[:] = rng.uniform(2.0, 3.5, n)
+    tr.alive[:] = rng.random((k, n)) > 0.1
+    tr.leader[:] = rng.integers(0, n, k)
+    fast, slow = disconnected(tr), disconnected_reference(tr)
+    assert np.array_equal(fast, slow)
+    assert fast.any() and not fast.all()  # both kinds of answer occur
 
 
 def test_min_distance_pair_and_collisions():

@@ -49,8 +49,15 @@ def _to_bernstein(dt: float) -> np.ndarray:
 def piece_map(delta: float, dt: float) -> np.ndarray:
     """The 4x4 map from a segment's power coefficients (in time since the
     segment's start) to the Bernstein points of its piece that starts delta
-    after the segment's start and lasts dt."""
-    return mul(_to_bernstein(float(dt)), _shift(float(delta)))
+    after the segment's start and lasts dt (read-only: it is cached)."""
+    return _piece_map(float(delta), float(dt))
+
+
+@lru_cache(maxsize=8192)
+def _piece_map(delta: float, dt: float) -> np.ndarray:
+    m = mul(_to_bernstein(dt), _shift(delta))
+    m.setflags(write=False)
+    return m
 
 
 def bernstein(coefs: np.ndarray, delta: float, dt: float) -> np.ndarray:

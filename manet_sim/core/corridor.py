@@ -27,6 +27,7 @@ against every row, so a plan is accepted only if it meets them all.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -136,12 +137,32 @@ class _Rows:
         row[0, 2 * self.f:2 * self.f + p] = 1.0
         self._add(row, np.array([total]), keep_all=True)
 
+    def lengths_of(self, x_rows: np.ndarray, o: np.ndarray, total: float) -> None:
+        """``lengths`` with the free-point part of the rows given (cached)."""
+        p, k = x_rows.shape[:2]
+        rows = np.zeros((p, k, self.n))
+        rows[:, :, :2 * self.f] = x_rows
+        for i in range(p):
+            rows[i, :, 2 * self.f + i] = -_INNER
+        self._add(rows.reshape(p * k, -1), (-_const(o)).reshape(-1), keep_all=True)
+        row = np.zeros((1, self.n))
+        row[0, 2 * self.f:2 * self.f + p] = 1.0
+        self._add(row, np.array([total]), keep_all=True)
+
     def beyond(self, w: np.ndarray, o: np.ndarray, normal: np.ndarray, bound: np.ndarray) -> None:
         """normal . (w @ X + o) >= bound, for each point."""
         rows = np.zeros((len(w), self.n))
         rows[:, :self.f] = -normal[0] * w
         rows[:, self.f:2 * self.f] = -normal[1] * w
         self._add(rows, -(bound - (o[:, 0] * normal[0] + o[:, 1] * normal[1])))
+
+    def block(self, rows_x: np.ndarray, rhs: np.ndarray) -> None:
+        """Rows given on the free points only (already without the all-zero
+        ones), padded with zeros for the other unknowns."""
+        rows = np.zeros((len(rows_x), self.n))
+        rows[:, :2 * self.f] = rows_x
+        self.blocks.append(rows)
+        self.rhs.append(rhs)
 
     def _add(self, rows: np.ndarray, rhs: np.ndarray, keep_all: bool = False) -> None:
         if not keep_all:  # rows no unknown moves are facts, not constraints
@@ -156,39 +177,80 @@ class _Rows:
         return np.ascontiguousarray(np.vstack(self.blocks)), np.concatenate(self.rhs)
 
 
-def _segment_maps(pb: Problem):
-    """Per segment j: (Q_j (4, F), q_j (4, 2)), its power coefficients as a
-    map of the free points X plus the fixed part."""
-    m = pb.knots
-    h = pb.horizon / m
+@dataclass(frozen=True, eq=False)
+class _Structure:
+    """What a problem's rows and cost owe to its knots and segment length
+    alone, computed once: the maps of the free points, the speed and
+    acceleration rows on them, and the parts of the cost and of the leash
+    that do not depend on the start state. Every number is made by the same
+    operations as when built per problem, so the QP is the same bit for bit."""
+
+    h: float
+    nfree: int
+    basis: np.ndarray
+    free_maps: tuple      # Q_j (4, F) per segment
+    vel: np.ndarray
+    acc: np.ndarray
+    limit_rows: tuple     # per segment: (speed rows, keep, accel rows, keep), X part only
+    bz0: np.ndarray
+    pos_w: np.ndarray
+    pos_sum: np.ndarray
+    pos_gram: np.ndarray
+    acc_w: np.ndarray
+    acc_gram: np.ndarray
+    inner: np.ndarray
+    moved: np.ndarray
+    edge_w: np.ndarray    # moved edges
+    length_rows: np.ndarray  # (E, K, 2F) X part of the edge-length rows
+
+
+def _polygon_x(w: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
+    """The free-point part (P, K, 2F) of _Rows._polygon's rows."""
+    p, k, f = len(w), len(e), w.shape[1]
+    rows = np.zeros((p, k, 2 * f))
+    rows[:, :, :f] = w[:, None, :] * e[None, :, 0, None]
+    rows[:, :, f:] = w[:, None, :] * e[None, :, 1, None]
+    return rows
+
+
+def _const(o: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
+    """_Rows._polygon's constant parts for points o about the origin."""
+    rel = o - np.zeros(2)
+    return rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]
+
+
+@lru_cache(maxsize=64)
+def _structure(knots: int, h: float) -> _Structure:
+    m = knots
     nfree = m - 2
     g = np.zeros((m + 3, nfree))
     for i in range(3, m):
         g[i, i - 3] = 1.0
     g[m:, nfree - 1] = 1.0
-    g0 = np.zeros((m + 3, 2))
-    g0[:3] = initial_points(pb.position, pb.velocity, pb.acceleration, h)
     scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
-    maps = []
-    for j in range(m):
-        basis = scale * BASIS
-        maps.append((mul(basis, g[j:j + 4]), mul(basis, g0[j:j + 4])))
-    return h, nfree, maps
-
-
-def _edges(pb: Problem, maps, h: float):
-    """The edges of the plan's control polygon (the Bernstein points of each
-    segment, in order) that the unknowns move, as (w, o), and the summed
-    length of those they do not."""
-    bz = piece_map(0.0, h)
-    w = np.vstack([mul(bz, q) for q, _ in maps])
-    o = np.vstack([mul(bz, q0) for _, q0 in maps])
-    inner = np.arange(len(w) - 1)
+    basis = scale * BASIS
+    free = tuple(mul(basis, g[j:j + 4]) for j in range(m))
+    vel = np.array([[0.0, 1, 0, 0], [0, 1, h, 0], [0, 1, 2 * h, 3 * h * h]])
+    acc = np.array([[0.0, 0, 2, 0], [0, 0, 2, 6 * h]])
+    limit_rows = []
+    for q in free:
+        out = []
+        for w in (mul(vel, q), mul(acc, q)):
+            rows = _polygon_x(w).reshape(len(w) * SIDES, -1)
+            keep = np.any(rows != 0.0, axis=1)
+            out += [rows[keep], keep]
+        limit_rows.append(tuple(out))
+    bz0 = piece_map(0.0, h)
+    pos_w = np.vstack([mul(bz0, q) for q in free])
+    acc_w = np.vstack([mul(acc, q) for q in free])
+    inner = np.arange(len(pos_w) - 1)
     inner = inner[inner % 4 != 3]
-    ew, eo = w[inner + 1] - w[inner], o[inner + 1] - o[inner]
+    ew = pos_w[inner + 1] - pos_w[inner]
     moved = np.any(ew != 0.0, axis=1)
-    fixed = float(np.hypot(eo[~moved, 0], eo[~moved, 1]).sum())
-    return ew[moved], eo[moved], fixed
+    return _Structure(h, nfree, basis, free, vel, acc, tuple(limit_rows), bz0, pos_w,
+                      pos_w.sum(0), np.einsum("pi,pj->ij", pos_w, pos_w), acc_w,
+                      np.einsum("pi,pj->ij", acc_w, acc_w), inner, moved, ew[moved],
+                      _polygon_x(ew[moved]))
 
 
 def _pieces(pb: Problem, h: float, t_start: float, t_end: float):
@@ -213,30 +275,35 @@ def _traj_points(traj: Trajectory, t_start: float, dt: float) -> np.ndarray:
 def solve(pb: Problem) -> Solution:
     import daqp
 
-    h, nf, maps = _segment_maps(pb)
+    m = pb.knots
+    st = _structure(m, pb.horizon / m)
+    h, nf = st.h, st.nfree
+    g0 = np.zeros((m + 3, 2))
+    g0[:3] = initial_points(pb.position, pb.velocity, pb.acceleration, h)
+    maps = [(q, mul(st.basis, g0[j:j + 4])) for j, q in enumerate(st.free_maps)]
     t_end = pb.t0 + pb.horizon
     soft = pb.soft_near and bool(pb.near)
     leashed = bool(np.isfinite(pb.leash))
-    edge_w, edge_o, fixed_length = _edges(pb, maps, h) if leashed else (None, None, 0.0)
-    rows = _Rows(nf, len(edge_w) if leashed else 0, soft)
+    rows = _Rows(nf, len(st.edge_w) if leashed else 0, soft)
     nvar = rows.n
     e_end = np.zeros((1, nf))
     e_end[0, -1] = 1.0
     zero2 = np.zeros((1, 2))
 
     # speed (velocity Bernstein points, degree 2) and acceleration (segment ends)
-    vel = np.array([[0.0, 1, 0, 0], [0, 1, h, 0], [0, 1, 2 * h, 3 * h * h]])
-    acc = np.array([[0.0, 0, 2, 0], [0, 0, 2, 6 * h]])
-    pos_w, pos_o = [], []
-    for q, q0 in maps:
-        rows.within(mul(vel, q), mul(vel, q0), np.zeros(2), pb.max_speed)
-        rows.within(mul(acc, q), mul(acc, q0), np.zeros(2), pb.max_accel)
-        bz = piece_map(0.0, h)
-        pos_w.append(mul(bz, q))
-        pos_o.append(mul(bz, q0))
-    pos_w, pos_o = np.vstack(pos_w), np.vstack(pos_o)
+    acc_o = []
+    for (vel_rows, vel_keep, acc_rows, acc_keep), (_, q0) in zip(st.limit_rows, maps):
+        for x_rows, keep, o, limit in ((vel_rows, vel_keep, mul(st.vel, q0), pb.max_speed),
+                                       (acc_rows, acc_keep, mul(st.acc, q0), pb.max_accel)):
+            rhs = np.asarray(limit, dtype=float)[..., None] * _INNER - _const(o)
+            rows.block(x_rows, rhs.reshape(-1)[keep])
+        acc_o.append(o)
+    pos_w = st.pos_w
+    pos_o = np.vstack([mul(st.bz0, q0) for _, q0 in maps])
     if leashed:  # the plan's length, bounded by its control polygon's: docs/safety.md
-        rows.lengths(edge_w, edge_o, pb.leash - fixed_length)
+        eo = pos_o[st.inner + 1] - pos_o[st.inner]
+        fixed_length = float(np.hypot(eo[~st.moved, 0], eo[~st.moved, 1]).sum())
+        rows.lengths_of(st.length_rows, eo[st.moved], pb.leash - fixed_length)
 
     # separating lines
     for family in pb.lines:
@@ -287,14 +354,14 @@ def solve(pb: Problem) -> Solution:
     fx[-1] += -2.0 * goal
     npts = len(pos_w)
     wp = pb.progress / npts
-    hx += 2 * wp * np.einsum("pi,pj->ij", pos_w, pos_w)
+    hx += 2 * wp * st.pos_gram
     fx += 2 * wp * np.einsum("pi,pd->id", pos_w, pos_o - goal)
-    acc_w = np.vstack([mul(acc, q) for q, _ in maps])
-    acc_o = np.vstack([mul(acc, q0) for _, q0 in maps])
+    acc_w = st.acc_w
+    acc_o = np.vstack(acc_o)
     ws = pb.smooth / len(acc_w)
-    hx += 2 * ws * np.einsum("pi,pj->ij", acc_w, acc_w)
+    hx += 2 * ws * st.acc_gram
     fx += 2 * ws * np.einsum("pi,pd->id", acc_w, acc_o)
-    fx -= np.asarray(pb.bias, float)[None, :] * pos_w.sum(0)[:, None] / npts
+    fx -= np.asarray(pb.bias, float)[None, :] * st.pos_sum[:, None] / npts
     H = np.zeros((nvar, nvar))
     H[:nf, :nf] = hx
     H[nf:2 * nf, nf:2 * nf] = hx
