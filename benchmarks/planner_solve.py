@@ -22,7 +22,7 @@ objective each reaches against DAQP's and the largest row violation.
 Last, scenario 1 is simulated end to end (world and metrics, no files, no
 plots) under each algorithm.
 
-    python benchmarks/planner_solve.py [--instances 200]
+    python benchmarks/planner_solve.py [--instances 200] [--qps 200]
 """
 
 from __future__ import annotations
@@ -165,7 +165,7 @@ def solvers() -> dict:
             t0 = time.perf_counter()
             solver = osqp.OSQP()
             solver.setup(P=P, q=f, A=Am, l=np.full(len(b), -np.inf), u=b, verbose=False,
-                         eps_abs=1e-7, eps_rel=1e-7, polishing=True, max_iter=20000)
+                         eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=10000)
             res = solver.solve()
             dt = time.perf_counter() - t0
             good = res.info.status_val in (1, 2)  # solved, solved inaccurate
@@ -237,6 +237,7 @@ def scenario_1_wall_times(repeats: int = 3) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--instances", type=int, default=200)
+    parser.add_argument("--qps", type=int, default=200, help="QPs in the solver comparison")
     args = parser.parse_args()
     print(f"{'path':>12} {'knots':>5} {'nbrs':>4} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} "
           f"{'feasible':>8} {'vs SLSQP warm':>13}")
@@ -253,11 +254,14 @@ def main() -> None:
                           f"{np.percentile(ms, 90):>7.2f} {np.percentile(ms, 99):>7.2f} "
                           f"{ok:>8.1%} {ratio:>12.1f}x")
     print()
-    print(f"QP solvers on the {len(recorder.qps)} QPs the safe path built above "
+    qps = recorder.qps
+    if len(qps) > args.qps:  # an even sample of them: OSQP and Clarabel are slow here
+        qps = [qps[i] for i in np.linspace(0, len(qps) - 1, args.qps).astype(int)]
+    print(f"QP solvers on {len(qps)} of the {len(recorder.qps)} QPs the safe path built above "
           "(the solver call alone):")
     print(f"{'solver':>9} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} {'solved':>7} "
           f"{'obj. excess':>11} {'max violation':>13}")
-    for name, med, p90, p99, solved, excess, worst in compare_solvers(recorder.qps):
+    for name, med, p90, p99, solved, excess, worst in compare_solvers(qps):
         print(f"{name:>9} {med:>9.3f} {p90:>7.3f} {p99:>7.3f} {solved:>7.1%} {excess:>11.1e} "
               f"{worst:>13.1e}")
     print()
