@@ -129,67 +129,66 @@ def safe_solve_times(knots: int, neighbours: int, count: int, seed: int, recorde
     return np.array(ms), ok / count
 
 
-def solvers() -> dict:
-    """name -> function(H, f, A, b) -> (z or None, seconds of the solver call)."""
-    out = {}
-    import daqp
+def _run_daqp(daqp, H, f, A, b):
+    bl = np.full(len(b), -1e30)
+    sense = np.zeros(len(b), dtype=np.int32)
+    t0 = time.perf_counter()
+    z, _fval, status, _info = daqp.solve(H, f, A, b, bl, sense)
+    dt = time.perf_counter() - t0
+    return (np.asarray(z) if status >= 1 else None), dt
+
+
+def _run_quadprog(quadprog, H, f, A, b):
+    C, bb = np.ascontiguousarray(-A.T), np.ascontiguousarray(-b)
+    t0 = time.perf_counter()
+    try:
+        z = quadprog.solve_qp(H, -f, C, bb, 0)[0]
+    except ValueError:  # infeasible
+        z = None
+    return z, time.perf_counter() - t0
+
+
+def _run_osqp(osqp, H, f, A, b):
     from scipy import sparse
+    P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
+    t0 = time.perf_counter()
+    solver = osqp.OSQP()
+    solver.setup(P=P, q=f, A=Am, l=np.full(len(b), -np.inf), u=b, verbose=False,
+                 eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=10000)
+    res = solver.solve()
+    dt = time.perf_counter() - t0
+    good = res.info.status_val in (1, 2)  # solved, solved inaccurate
+    return (np.asarray(res.x) if good else None), dt
 
-    def run_daqp(H, f, A, b):
-        bl = np.full(len(b), -1e30)
-        sense = np.zeros(len(b), dtype=np.int32)
-        t0 = time.perf_counter()
-        z, _fval, status, _info = daqp.solve(H, f, A, b, bl, sense)
-        dt = time.perf_counter() - t0
-        return (np.asarray(z) if status >= 1 else None), dt
-    out["DAQP"] = run_daqp
-    try:
-        import quadprog
 
-        def run_quadprog(H, f, A, b):
-            C, bb = np.ascontiguousarray(-A.T), np.ascontiguousarray(-b)
-            t0 = time.perf_counter()
-            try:
-                z = quadprog.solve_qp(H, -f, C, bb, 0)[0]
-            except ValueError:  # infeasible
-                z = None
-            return z, time.perf_counter() - t0
-        out["quadprog"] = run_quadprog
-    except ImportError:
-        pass
-    try:
-        import osqp
+def _run_clarabel(clarabel, H, f, A, b):
+    from scipy import sparse
+    P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    t0 = time.perf_counter()
+    solver = clarabel.DefaultSolver(P, f, Am, b, [clarabel.NonnegativeConeT(len(b))], settings)
+    res = solver.solve()
+    dt = time.perf_counter() - t0
+    good = str(res.status) in ("Solved", "AlmostSolved")
+    return (np.asarray(res.x) if good else None), dt
 
-        def run_osqp(H, f, A, b):
-            P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
-            t0 = time.perf_counter()
-            solver = osqp.OSQP()
-            solver.setup(P=P, q=f, A=Am, l=np.full(len(b), -np.inf), u=b, verbose=False,
-                         eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=10000)
-            res = solver.solve()
-            dt = time.perf_counter() - t0
-            good = res.info.status_val in (1, 2)  # solved, solved inaccurate
-            return (np.asarray(res.x) if good else None), dt
-        out["OSQP"] = run_osqp
-    except ImportError:
-        pass
-    try:
-        import clarabel
 
-        def run_clarabel(H, f, A, b):
-            P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
-            settings = clarabel.DefaultSettings()
-            settings.verbose = False
-            t0 = time.perf_counter()
-            solver = clarabel.DefaultSolver(P, f, Am, b, [clarabel.NonnegativeConeT(len(b))],
-                                            settings)
-            res = solver.solve()
-            dt = time.perf_counter() - t0
-            good = str(res.status) in ("Solved", "AlmostSolved")
-            return (np.asarray(res.x) if good else None), dt
-        out["Clarabel"] = run_clarabel
-    except ImportError:
-        pass
+SOLVERS = (("DAQP", "daqp", _run_daqp), ("quadprog", "quadprog", _run_quadprog),
+           ("OSQP", "osqp", _run_osqp), ("Clarabel", "clarabel", _run_clarabel))
+
+
+def solvers() -> dict:
+    """name -> function(H, f, A, b) -> (z or None, seconds of the solver
+    call), for the solvers installed (DAQP always is)."""
+    import functools
+    import importlib
+    out = {}
+    for name, module, run in SOLVERS:
+        try:
+            out[name] = functools.partial(run, importlib.import_module(module))
+        except ImportError:
+            continue
     return out
 
 

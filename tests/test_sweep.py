@@ -116,8 +116,11 @@ def test_a_rerun_skips_finished_runs(tmp_path):
 
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
 def test_an_interrupted_sweep_keeps_whole_lines_and_resumes_to_the_same_results(tmp_path, how):
-    text = REDUCED.replace("seeds: 2", "seeds: 5").replace("[direct, collision-only]",
-                                                         "[collision-only]")
+    # 30 runs: enough left after the third that the signal lands mid-sweep
+    # even on a loaded machine (one run takes a fraction of a second)
+    total = 30
+    text = REDUCED.replace("seeds: 2", f"seeds: {total // 2}").replace(
+        "[direct, collision-only]", "[collision-only]")
     path = sweep_file(tmp_path, text)
     out, ref = tmp_path / "out", tmp_path / "ref"
     proc = subprocess.Popen([sys.executable, "-m", "manet_sim", "sweep", str(path),
@@ -137,18 +140,18 @@ def test_an_interrupted_sweep_keeps_whole_lines_and_resumes_to_the_same_results(
     raw = (out / "results.jsonl").read_text()
     assert raw.endswith("\n")
     kept = [json.loads(line) for line in raw.splitlines()]  # every line is whole
-    assert 3 <= len(kept) < 10
+    assert 3 <= len(kept) < total
     proc = cli("sweep", path, "--out", out, "--workers", 2)
     assert proc.returncode == 0, proc.stderr
     assert f"{len(kept)} already in" in proc.stderr
     got, lines = records(out)
-    assert lines == len(got) == 10  # every run exactly once
+    assert lines == len(got) == total  # every run exactly once
     assert cli("sweep", path, "--out", ref, "--workers", 2).returncode == 0
     want, _ = records(ref)
     assert {k: without_timing(r["summary"]) for k, r in got.items()} == \
            {k: without_timing(r["summary"]) for k, r in want.items()}
     csv_rows = (out / "results.csv").read_text().splitlines()
-    assert len(csv_rows) == 11
+    assert len(csv_rows) == total + 1
 
 
 def test_a_bad_override_is_refused_before_anything_runs(tmp_path):
