@@ -338,11 +338,11 @@ def test_a_bad_layout_is_refused_with_its_key(bad, key, words, tmp_path):
 def test_team_size_is_sweepable(tmp_path):
     spec = load_sweep(str(ROOT / "scenarios" / "sweeps" / "team-size.yaml"))
     counts = sorted({r.params["robots.count"] for r in spec.runs})
-    assert counts == [4, 8, 16, 32, 64]
-    big = next(r for r in spec.runs if r.params["robots.count"] == 64)
+    assert counts == [4, 8, 16, 32, 64, 128, 256]
+    big = next(r for r in spec.runs if r.params["robots.count"] == 256)
     from manet_sim.scenario import build_scenario
     from manet_sim.scenario.yaml_source import Document
-    assert len(build_scenario(Document(*big.task())).robots) == 64
+    assert len(build_scenario(Document(*big.task())).robots) == 256
 
 
 # --- shares get the Wilson interval; every record names the command that repeats it --------
