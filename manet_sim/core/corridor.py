@@ -41,6 +41,7 @@ ROW_TOLERANCE = 1e-5  # m (or m/s, m/s^2): what a solution may miss a row by; DA
 SOFT_WEIGHT = 1e4   # on the squared range slack of the relaxed form
 _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
+_ORIGIN = np.zeros(2)
 
 
 def _towards(direction: np.ndarray) -> np.ndarray:
@@ -102,15 +103,12 @@ class _Rows:
 
     def _polygon(self, w: np.ndarray, o: np.ndarray, centre,
                  e: np.ndarray = _NORMALS) -> tuple[np.ndarray, np.ndarray]:
-        """Rows (P*K, n) of n_k . (w @ X + o - centre) and their constant
+        """Rows (P, K, n) of n_k . (w @ X + o - centre) and their constant
         parts, for the polygon with outward normals e (K, 2)."""
-        p, k = len(w), len(e)
-        rows = np.zeros((p, k, self.n))
-        rows[:, :, :self.f] = w[:, None, :] * e[None, :, 0, None]
-        rows[:, :, self.f:2 * self.f] = w[:, None, :] * e[None, :, 1, None]
-        rel = o - centre
-        const = rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]
-        return rows, const
+        x_rows = _polygon_x(w, e)
+        rows = np.zeros(x_rows.shape[:2] + (self.n,))
+        rows[:, :, :2 * self.f] = x_rows
+        return rows, _const(o, centre, e)
 
     def within(self, w: np.ndarray, o: np.ndarray, centre: np.ndarray, radius,
                soft: bool = False, normals: np.ndarray = _NORMALS) -> None:
@@ -125,20 +123,10 @@ class _Rows:
         rhs = np.asarray(radius, dtype=float)[..., None] * _INNER - const
         self._add(rows.reshape(p * k, -1), np.broadcast_to(rhs, (p, k)).reshape(-1))
 
-    def lengths(self, w: np.ndarray, o: np.ndarray, total: float) -> None:
-        """Edges w @ X + o (E of them) each no longer than its length
-        variable, and the lengths summing to at most ``total``."""
-        rows, const = self._polygon(w, o, np.zeros(2))
-        p, k = const.shape
-        for i in range(p):
-            rows[i, :, 2 * self.f + i] = -_INNER
-        self._add(rows.reshape(p * k, -1), (-const).reshape(-1), keep_all=True)
-        row = np.zeros((1, self.n))
-        row[0, 2 * self.f:2 * self.f + p] = 1.0
-        self._add(row, np.array([total]), keep_all=True)
-
-    def lengths_of(self, x_rows: np.ndarray, o: np.ndarray, total: float) -> None:
-        """``lengths`` with the free-point part of the rows given (cached)."""
+    def lengths(self, x_rows: np.ndarray, o: np.ndarray, total: float) -> None:
+        """Edges (E of them: ``x_rows`` the free-point part of their polygon
+        rows, o their fixed parts) each no longer than its length variable,
+        and the lengths summing to at most ``total``."""
         p, k = x_rows.shape[:2]
         rows = np.zeros((p, k, self.n))
         rows[:, :, :2 * self.f] = x_rows
@@ -205,7 +193,7 @@ class _Structure:
 
 
 def _polygon_x(w: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
-    """The free-point part (P, K, 2F) of _Rows._polygon's rows."""
+    """n_k . (w @ X) as rows (P, K, 2F) over the free points X."""
     p, k, f = len(w), len(e), w.shape[1]
     rows = np.zeros((p, k, 2 * f))
     rows[:, :, :f] = w[:, None, :] * e[None, :, 0, None]
@@ -213,9 +201,9 @@ def _polygon_x(w: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
     return rows
 
 
-def _const(o: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
-    """_Rows._polygon's constant parts for points o about the origin."""
-    rel = o - np.zeros(2)
+def _const(o: np.ndarray, centre=_ORIGIN, e: np.ndarray = _NORMALS) -> np.ndarray:
+    """The constant parts n_k . (o - centre) of _Rows._polygon's rows."""
+    rel = o - centre
     return rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]
 
 
@@ -303,7 +291,7 @@ def solve(pb: Problem) -> Solution:
     if leashed:  # the plan's length, bounded by its control polygon's: docs/safety.md
         eo = pos_o[st.inner + 1] - pos_o[st.inner]
         fixed_length = float(np.hypot(eo[~st.moved, 0], eo[~st.moved, 1]).sum())
-        rows.lengths_of(st.length_rows, eo[st.moved], pb.leash - fixed_length)
+        rows.lengths(st.length_rows, eo[st.moved], pb.leash - fixed_length)
 
     # separating lines
     for family in pb.lines:
