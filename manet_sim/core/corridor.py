@@ -188,7 +188,6 @@ class _Structure:
     acc_gram: np.ndarray
     inner: np.ndarray
     moved: np.ndarray
-    edge_w: np.ndarray    # moved edges
     length_rows: np.ndarray  # (E, K, 2F) X part of the edge-length rows
 
 
@@ -237,7 +236,7 @@ def _structure(knots: int, h: float) -> _Structure:
     moved = np.any(ew != 0.0, axis=1)
     return _Structure(h, nfree, basis, free, vel, acc, tuple(limit_rows), bz0, pos_w,
                       pos_w.sum(0), np.einsum("pi,pj->ij", pos_w, pos_w), acc_w,
-                      np.einsum("pi,pj->ij", acc_w, acc_w), inner, moved, ew[moved],
+                      np.einsum("pi,pj->ij", acc_w, acc_w), inner, moved,
                       _polygon_x(ew[moved]))
 
 
@@ -272,7 +271,7 @@ def solve(pb: Problem) -> Solution:
     t_end = pb.t0 + pb.horizon
     soft = pb.soft_near and bool(pb.near)
     leashed = bool(np.isfinite(pb.leash))
-    rows = _Rows(nf, len(st.edge_w) if leashed else 0, soft)
+    rows = _Rows(nf, len(st.length_rows) if leashed else 0, soft)
     nvar = rows.n
     e_end = np.zeros((1, nf))
     e_end[0, -1] = 1.0

@@ -165,8 +165,12 @@ class SafeRoundPlanner(TreeView):
         self._resent_at = now
         plan = self._last_plan
         self.log.resent += ANSWER_COPIES
+        self._send(plan, ANSWER_COPIES)
+
+    def _send(self, plan: Plan, copies: int) -> None:
+        """Broadcast ``plan`` now and ``copies - 1`` times more, copy_gap apart."""
         self.agent.send(plan)
-        for copy in range(1, ANSWER_COPIES):
+        for copy in range(1, copies):
             self.env.timeout(copy * self.cfg.copy_gap).callbacks.append(
                 lambda _, plan=plan: self.agent.send(plan))
 
@@ -272,10 +276,7 @@ class SafeRoundPlanner(TreeView):
                       if nb.previous is not None)
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near, holds=holds)
         self._last_plan = plan
-        agent.send(plan)
-        for copy in range(1, self.cfg.plan_copies):
-            env.timeout(copy * self.cfg.copy_gap).callbacks.append(
-                lambda _, plan=plan: agent.send(plan))
+        self._send(plan, self.cfg.plan_copies)
         if t_commit > env.now:
             yield env.timeout(t_commit - env.now)
         if not agent.alive and agent.crash_mode != "coast":
