@@ -110,3 +110,62 @@ def test_the_committed_trajectory_is_always_a_feasible_next_plan(knots):
     nxt = solve(Problem(0.5, p, v, a, np.array([9.0, 0.0]), 2.0, knots, 1.0, 1.0, R,
                         leash=1.1))
     assert first.ok and nxt.ok
+
+
+def test_the_batched_hull_point_has_the_bits_of_the_one_at_a_time_one():
+    from manet_sim.core.bezier import closest_many, closest_to_origin
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(3000, 4, 2)) * rng.uniform(0.01, 3.0, (3000, 1, 1))
+    pts += rng.normal(size=(3000, 1, 2))
+    pts[:100, 1] = pts[:100, 0]              # a repeated point
+    pts[100:200] = pts[100:200, :1]          # all four the same
+    pts[200:300, :, 1] = 2 * pts[200:300, :, 0]  # on a line through the origin
+    one_by_one = np.array([closest_to_origin(p) for p in pts])
+    assert np.array_equal(closest_many(pts), one_by_one)
+    assert np.any(np.all(one_by_one == 0.0, axis=1))  # some hulls hold the origin
+
+
+def test_lines_from_a_later_moment_are_the_tail_of_the_lines_bit_for_bit():
+    # two robots of a pair start their rounds at different moments: the lines
+    # they share must not depend on that beyond which intervals are skipped
+    a, b = crossing_pair()
+    full = canonical(0, 1, a, b, R, R, 0.0, 1e-3)
+    for later in (1.2, 2.6, 4.5):
+        tail = canonical(0, 1, a, b, R, R, 0.0, 1e-3, needed_from=later)
+        kept = [ln for ln in full if ln.t1 > later]
+        assert 0 < len(tail) == len(kept) < len(full)
+        for x, y in zip(tail, kept):
+            assert (x.t0, x.t1) == (y.t0, y.t1)
+            assert np.array_equal(x.normal, y.normal) and np.array_equal(x.split, y.split)
+
+
+def test_rows_added_as_they_are_broken_reach_the_optimum_of_all_rows(monkeypatch):
+    from manet_sim.core import corridor
+    seen = []
+    real = corridor._qp
+
+    def keep(H, f, A, b, start, group):
+        seen.append((H, f, A, b, start, group))
+        return real(H, f, A, b, start, group)
+
+    monkeypatch.setattr(corridor, "_qp", keep)
+    # committed: a plan towards (4, 0), and a robot crossing in front of it
+    a = solve(Problem(0.0, np.array([-2.0, 0.0]), np.zeros(2), np.zeros(2), np.array([4.0, 0.0]),
+                      2.0, 8, 1.0, 1.0, R, leash=1.1)).trajectory
+    b = direct_trajectory([-1.0, -1.0], [-1.0, 1.5], 1.0, 1.0, t0=0.0)
+    lines = (tuple(canonical(0, 1, a, b, R, R, 0.0, 1e-3, needed_from=0.5)),)
+    for goal in ([4.0, 0.0], [0.5, 3.0], [-3.0, -2.0], [1.0, -0.2]):
+        for near in ((), ((b, 3.0),), ((b, 0.05),)):
+            pb = Problem(0.5, *a.state(0.5), np.asarray(goal), 2.0, 8, 1.0, 1.0, R, leash=1.1,
+                         lines=lines, near=near)
+            solve(pb)
+    lazy = [real(*s) for s in seen]
+    whole = [real(H, f, A, b, np.ones(len(b), bool), g) for H, f, A, b, _, g in seen]
+    assert sum(z is not None for z, _, _ in whole) >= 8
+    assert any(z is None for z, _, _ in whole)  # and some are infeasible
+    for (z1, v1, _), (z2, v2, _), s in zip(lazy, whole, seen):
+        assert (z1 is None) == (z2 is None)
+        if z1 is not None:
+            assert abs(v1 - v2) <= 1e-7 * max(1.0, abs(v2))
+            assert np.abs(z1 - z2).max() <= 1e-6
+            assert s[4].sum() < len(s[3])  # the first working set was a part

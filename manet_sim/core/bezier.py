@@ -60,6 +60,29 @@ def _piece_map(delta: float, dt: float) -> np.ndarray:
     return m
 
 
+def piece_maps(delta: np.ndarray, dt: np.ndarray) -> np.ndarray:
+    """``piece_map`` for arrays of pieces at once: (P, 4, 4)."""
+    d = np.asarray(delta, float)
+    t = np.asarray(dt, float)
+    shift = np.zeros((len(d), 4, 4))
+    shift[:, [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
+    shift[:, 0, 1] = d
+    shift[:, 0, 2] = d * d
+    shift[:, 0, 3] = d ** 3
+    shift[:, 1, 2] = 2 * d
+    shift[:, 1, 3] = 3 * d * d
+    shift[:, 2, 3] = 3 * d
+    to_b = np.zeros((len(t), 4, 4))
+    to_b[:, :, 0] = 1.0
+    to_b[:, 1, 1] = t / 3
+    to_b[:, 2, 1] = 2 * t / 3
+    to_b[:, 2, 2] = t * t / 3
+    to_b[:, 3, 1] = t
+    to_b[:, 3, 2] = t * t
+    to_b[:, 3, 3] = t ** 3
+    return np.einsum("pab,pbc->pac", to_b, shift)
+
+
 def bernstein(coefs: np.ndarray, delta: float, dt: float) -> np.ndarray:
     """Bernstein points (4, ...) of a segment's piece (see ``piece_map``)."""
     return mul(piece_map(delta, dt), coefs)
@@ -94,6 +117,32 @@ def closest_to_origin(points: np.ndarray) -> np.ndarray:
             if d < best_d:
                 best, best_d = q, d
     return np.array(best, dtype=float)
+
+
+_TRIPLES = np.array([(i, j, m) for i in range(4) for j in range(i + 1, 4) for m in range(j + 1, 4)])
+_PAIRS = np.array([(i, j) for i in range(4) for j in range(i + 1, 4)])
+
+
+def closest_many(points: np.ndarray) -> np.ndarray:
+    """``closest_to_origin`` of each set of four points (P, 4, 2) at once,
+    by the same arithmetic, so with the same bits: (P, 2)."""
+    p = np.asarray(points, dtype=float)
+    a, b, c = (p[:, _TRIPLES[:, k]] for k in range(3))  # (P, 4 triangles, 2)
+    d1 = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    d2 = b[..., 0] * c[..., 1] - b[..., 1] * c[..., 0]
+    d3 = c[..., 0] * a[..., 1] - c[..., 1] * a[..., 0]
+    same = (((d1 >= 0) & (d2 >= 0) & (d3 >= 0)) | ((d1 <= 0) & (d2 <= 0) & (d3 <= 0)))
+    inside = np.any(same & (np.abs(d1) + np.abs(d2) + np.abs(d3) > 0), axis=1)
+    s0, e = p[:, _PAIRS[:, 0]], p[:, _PAIRS[:, 1]] - p[:, _PAIRS[:, 0]]  # (P, 6, 2)
+    ee = e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.minimum(1.0, np.maximum(0.0, -(s0[..., 0] * e[..., 0] + s0[..., 1] * e[..., 1]) / ee))
+    s = np.where(ee == 0.0, 0.0, s)
+    q = np.concatenate([p[:, :1], s0 + s[..., None] * e], axis=1)  # the first point, then edges
+    d = q[..., 0] * q[..., 0] + q[..., 1] * q[..., 1]
+    best = q[np.arange(len(p)), np.argmin(d, axis=1)]
+    best[inside] = 0.0
+    return best
 
 
 def polygon_normals(sides: int) -> np.ndarray:

@@ -20,8 +20,11 @@ mean squared distance to the goal over the horizon (so that moving now beats
 moving later) and a small ``smooth`` term on the accelerations; ``bias``
 adds a linear pull of the whole plan in a direction (the right-hand rule).
 
-DAQP (a dual active-set solver in C) solves it; the solution is then checked
-against every row, so a plan is accepted only if it meets them all.
+DAQP (a dual active-set solver in C) solves it, seeing the polygon rows only
+as the answer breaks them (``_qp``); the solution is then checked against
+every row, so a plan is accepted only if it meets them all. Rows are built
+in batches over all pieces at once, and ``solve_each`` shares what the
+options of one round (the access robot and each relay) have in common.
 """
 
 from __future__ import annotations
@@ -31,14 +34,17 @@ from functools import lru_cache
 
 import numpy as np
 
-from .bezier import mul, piece_map, polygon_normals
+from .bezier import mul, piece_map, piece_maps, polygon_normals
 from .bspline import BASIS, initial_points
+from .separation import locals_at
 from .trajectory import Trajectory
 
 SIDES = 16          # of the polygons inscribed in the speed, acceleration and range discs
 ROW_TOLERANCE = 1e-5  # m (or m/s, m/s^2): what a solution may miss a row by; DAQP meets rows to
                       # about 1e-6, and the margins of docs/safety.md are 100 times this
 SOFT_WEIGHT = 1e4   # on the squared range slack of the relaxed form
+LAZY_PASSES = 8     # rounds of adding broken rows before DAQP gets them all at once
+LAZY_SLACK = 1e-9   # m: how far a row left out may be missed before it is added
 _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
 _ORIGIN = np.zeros(2)
@@ -88,76 +94,163 @@ class Solution:
     status: int
 
 
+@dataclass(frozen=True, eq=False)
+class _Structure:
+    """What a problem's rows and cost owe to its knots and segment length
+    alone, computed once. Unknowns z = (X_x, X_y, edge lengths, slack): the
+    F free control points, then what the leash and the relaxed form add.
+    A fixed part is always a map of the three initial control points g0."""
+
+    h: float
+    nfree: int
+    free: np.ndarray        # (M, 4, F): segment j's power coefficients from X
+    fixed: np.ndarray       # (M, 4, 3): ... and from g0
+    limit_x: np.ndarray     # (R, 2F) speed and acceleration rows (Bernstein points)
+    limit_g: np.ndarray     # (R, 3, 2): their constant parts n . (map @ g0) as maps
+    limit_speed: np.ndarray  # (R,) bool: a speed row (else acceleration)
+    pos_w: np.ndarray       # (P, F) position Bernstein points from X
+    pos_g: np.ndarray       # (P, 3) ... and from g0
+    pos_sum: np.ndarray
+    pos_gram: np.ndarray
+    acc_w: np.ndarray       # (A, F) acceleration at segment ends from X
+    acc_g: np.ndarray       # (A, 3)
+    acc_gram: np.ndarray
+    edge_g: np.ndarray      # (E', 3) fixed parts of the control polygon's edges
+    moved: np.ndarray       # (E',) bool: edges the free points move
+    length_x: np.ndarray    # (E, K, 2F) X part of the edge-length rows (moved edges)
+
+
+def _polygon_x(w: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
+    """n_k . (w @ X) as rows (P, K, 2F) over the free points X."""
+    return np.concatenate([w[:, None, :] * e[None, :, 0, None],
+                           w[:, None, :] * e[None, :, 1, None]], axis=2)
+
+
+@lru_cache(maxsize=64)
+def _structure(knots: int, h: float) -> _Structure:
+    m = knots
+    nfree = m - 2
+    g = np.zeros((m + 3, nfree + 3))  # control points from (X, g0)
+    for i in range(3, m):
+        g[i, i - 3] = 1.0
+    g[m:, nfree - 1] = 1.0
+    for i in range(3):
+        g[i, nfree + i] = 1.0
+    scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
+    basis = scale * BASIS
+    seg = np.stack([mul(basis, g[j:j + 4]) for j in range(m)])  # (M, 4, F + 3)
+    vel = np.array([[0.0, 1, 0, 0], [0, 1, h, 0], [0, 1, 2 * h, 3 * h * h]])
+    acc = np.array([[0.0, 0, 2, 0], [0, 0, 2, 6 * h]])
+    # velocity is continuous, so a segment's last Bernstein point is the
+    # next one's first: each point once (and acceleration at the knots once)
+    vpts = np.vstack([mul(vel[:2], q) for q in seg] + [mul(vel[2:], seg[-1])])
+    apts = np.vstack([mul(acc[:1], q) for q in seg] + [mul(acc[1:], seg[-1])])
+    rows_x, rows_g, speed = [], [], []
+    for pts, is_speed in ((vpts, True), (apts, False)):
+        x = _polygon_x(pts[:, :nfree]).reshape(len(pts) * SIDES, -1)
+        gmap = (pts[:, None, nfree:, None] * _NORMALS[None, :, None, :]).reshape(-1, 3, 2)
+        keep = np.any(x != 0.0, axis=1)  # rows no unknown moves are facts, not constraints
+        rows_x.append(x[keep])
+        rows_g.append(gmap[keep])
+        speed.append(np.full(int(keep.sum()), is_speed))
+    bz0 = piece_map(0.0, h)
+    pos = np.vstack([mul(bz0, q) for q in seg])
+    accw = np.vstack([mul(acc, q) for q in seg])
+    inner = np.arange(len(pos) - 1)
+    inner = inner[inner % 4 != 3]
+    edges = pos[inner + 1] - pos[inner]
+    moved = np.any(edges[:, :nfree] != 0.0, axis=1)
+    pos_w = pos[:, :nfree]
+    acc_w = accw[:, :nfree]
+    return _Structure(h, nfree, seg[:, :, :nfree], seg[:, :, nfree:], np.vstack(rows_x),
+                      np.concatenate(rows_g), np.concatenate(speed), pos_w, pos[:, nfree:],
+                      pos_w.sum(0), np.einsum("pi,pj->ij", pos_w, pos_w), acc_w, accw[:, nfree:],
+                      np.einsum("pi,pj->ij", acc_w, acc_w), edges[:, nfree:], moved,
+                      _polygon_x(edges[moved, :nfree]))
+
+
+def _line_pieces(pb: Problem, h: float, lines) -> tuple:
+    """Every (line, plan segment) overlap: line index, segment, offset in the
+    segment, duration; and the lines that reach past the horizon."""
+    lo = np.array([max(ln.t0, pb.t0) for ln in lines])
+    hi = np.array([ln.t1 for ln in lines])
+    s0 = pb.t0 + np.arange(pb.knots) * h
+    s1 = pb.t0 + (np.arange(pb.knots) + 1) * h
+    a = np.maximum(s0[None, :], lo[:, None])
+    b = np.minimum(s1[None, :], np.minimum(hi, pb.t0 + pb.horizon)[:, None])
+    li, j = np.nonzero(b > a + 1e-12)
+    return li, j, a[li, j] - s0[j], b[li, j] - a[li, j]
+
+
+def _segments(pb: Problem, h: float, times: np.ndarray) -> tuple:
+    """The pieces of the horizon cut at the plan's knots and at ``times``:
+    segment, offset in it, duration, start."""
+    t_end = pb.t0 + pb.horizon
+    s = pb.t0 + np.arange(pb.knots + 1) * h
+    cuts = np.union1d(s, times[(times > pb.t0) & (times < t_end)])
+    a, b = cuts[:-1], cuts[1:]
+    keep = b > a + 1e-12
+    a, b = a[keep], b[keep]
+    j = np.clip(np.searchsorted(s, a, side="right") - 1, 0, pb.knots - 1)
+    return j, a - s[j], b - a, a
+
+
 class _Rows:
-    """Collects linear rows over z = (X_x, X_y, edge lengths, slack): the
-    free control points, ``edges`` bounds on the lengths of the plan's
-    control-polygon edges (the leash), and the range slack if ``slack``."""
+    """Blocks of rows A z <= b over z = (X_x, X_y, edge lengths, slack)."""
 
     def __init__(self, nfree: int, edges: int, slack: bool):
         self.f = nfree
+        self.n = 2 * nfree + edges + slack
         self.edges = edges
         self.slack = slack
-        self.n = 2 * nfree + edges + slack
         self.blocks: list[np.ndarray] = []
         self.rhs: list[np.ndarray] = []
+        self.first: list[bool] = []
+        self.sides: list[int] = []
 
-    def _polygon(self, w: np.ndarray, o: np.ndarray, centre,
-                 e: np.ndarray = _NORMALS) -> tuple[np.ndarray, np.ndarray]:
-        """Rows (P, K, n) of n_k . (w @ X + o - centre) and their constant
-        parts, for the polygon with outward normals e (K, 2)."""
-        x_rows = _polygon_x(w, e)
-        rows = np.zeros(x_rows.shape[:2] + (self.n,))
-        rows[:, :, :2 * self.f] = x_rows
-        return rows, _const(o, centre, e)
-
-    def within(self, w: np.ndarray, o: np.ndarray, centre: np.ndarray, radius,
-               soft: bool = False, normals: np.ndarray = _NORMALS) -> None:
-        """Points w @ X + o (w: (P, F), o: (P, 2)) inside the inscribed polygon
-        of radius ``radius`` around ``centre`` ((2,) or (P, 2))."""
-        if len(w) == 0:
-            return
-        rows, const = self._polygon(w, o, centre, normals)
-        if soft:
-            rows[:, :, -1] = -1.0
-        p, k = const.shape
-        rhs = np.asarray(radius, dtype=float)[..., None] * _INNER - const
-        self._add(rows.reshape(p * k, -1), np.broadcast_to(rhs, (p, k)).reshape(-1))
-
-    def lengths(self, x_rows: np.ndarray, o: np.ndarray, total: float) -> None:
-        """Edges (E of them: ``x_rows`` the free-point part of their polygon
-        rows, o their fixed parts) each no longer than its length variable,
-        and the lengths summing to at most ``total``."""
-        p, k = x_rows.shape[:2]
-        rows = np.zeros((p, k, self.n))
-        rows[:, :, :2 * self.f] = x_rows
-        for i in range(p):
-            rows[i, :, 2 * self.f + i] = -_INNER
-        self._add(rows.reshape(p * k, -1), (-_const(o)).reshape(-1), keep_all=True)
-        row = np.zeros((1, self.n))
-        row[0, 2 * self.f:2 * self.f + p] = 1.0
-        self._add(row, np.array([total]), keep_all=True)
-
-    def beyond(self, w: np.ndarray, o: np.ndarray, normal: np.ndarray, bound: np.ndarray) -> None:
-        """normal . (w @ X + o) >= bound, for each point."""
-        rows = np.zeros((len(w), self.n))
-        rows[:, :self.f] = -normal[0] * w
-        rows[:, self.f:2 * self.f] = -normal[1] * w
-        self._add(rows, -(bound - (o[:, 0] * normal[0] + o[:, 1] * normal[1])))
-
-    def block(self, rows_x: np.ndarray, rhs: np.ndarray) -> None:
-        """Rows given on the free points only (already without the all-zero
-        ones), padded with zeros for the other unknowns."""
+    def add(self, rows_x: np.ndarray, rhs: np.ndarray, extra: dict | None = None,
+            drop_facts: bool = True, first: bool = False, sides: int = 1) -> None:
+        """Rows given on the X part (R, 2F); ``extra`` sets other columns
+        (column offset after X -> (R,) values)."""
+        if drop_facts:
+            keep = np.any(rows_x != 0.0, axis=1)
+            for values in (extra or {}).values():
+                keep |= values != 0.0
+            if not keep.all():
+                rows_x, rhs = rows_x[keep], rhs[keep]
+                extra = {c: v[keep] for c, v in (extra or {}).items()}
         rows = np.zeros((len(rows_x), self.n))
         rows[:, :2 * self.f] = rows_x
-        self.blocks.append(rows)
-        self.rhs.append(rhs)
+        for col, values in (extra or {}).items():
+            rows[:, 2 * self.f + col] = values
+        self.append(rows, rhs, first, sides)
 
-    def _add(self, rows: np.ndarray, rhs: np.ndarray, keep_all: bool = False) -> None:
-        if not keep_all:  # rows no unknown moves are facts, not constraints
-            keep = np.any(rows != 0.0, axis=1)
-            rows, rhs = rows[keep], rhs[keep]
+    def append(self, rows: np.ndarray, rhs: np.ndarray, first: bool = False,
+               sides: int = 1) -> None:
+        """Whole rows; ``first``: in the QP's first working set; ``sides``:
+        consecutive rows that are one point's polygon (``_qp``)."""
         self.blocks.append(rows)
-        self.rhs.append(rhs)
+        self.rhs.append(np.asarray(rhs, float))
+        self.first.append(first)
+        self.sides.append(sides)
+
+    def working(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of the first working set, and a group per row: the
+        sides of one point's polygon share one (``_qp``)."""
+        start, group, base = [], [], 0
+        for r, first, sides in zip(self.rhs, self.first, self.sides):
+            start.append(np.full(len(r), first))
+            group.append(base + np.arange(len(r)) // sides)
+            base += -(-len(r) // sides)
+        if not start:
+            return np.zeros(0, bool), np.zeros(0, int)
+        return np.concatenate(start), np.concatenate(group)
+
+    def copy(self) -> "_Rows":
+        new = _Rows(self.f, self.edges, self.slack)
+        new.blocks, new.rhs = list(self.blocks), list(self.rhs)
+        new.first, new.sides = list(self.first), list(self.sides)
+        return new
 
     def matrix(self) -> tuple[np.ndarray, np.ndarray]:
         if not self.blocks:
@@ -165,189 +258,157 @@ class _Rows:
         return np.ascontiguousarray(np.vstack(self.blocks)), np.concatenate(self.rhs)
 
 
-@dataclass(frozen=True, eq=False)
-class _Structure:
-    """What a problem's rows and cost owe to its knots and segment length
-    alone, computed once: the maps of the free points, the speed and
-    acceleration rows on them, and the parts of the cost and of the leash
-    that do not depend on the start state. Every number is made by the same
-    operations as when built per problem, so the QP is the same bit for bit."""
-
-    h: float
-    nfree: int
-    basis: np.ndarray
-    free_maps: tuple      # Q_j (4, F) per segment
-    vel: np.ndarray
-    acc: np.ndarray
-    limit_rows: tuple     # per segment: (speed rows, keep, accel rows, keep), X part only
-    bz0: np.ndarray
-    pos_w: np.ndarray
-    pos_sum: np.ndarray
-    pos_gram: np.ndarray
-    acc_w: np.ndarray
-    acc_gram: np.ndarray
-    inner: np.ndarray
-    moved: np.ndarray
-    length_rows: np.ndarray  # (E, K, 2F) X part of the edge-length rows
-
-
-def _polygon_x(w: np.ndarray, e: np.ndarray = _NORMALS) -> np.ndarray:
-    """n_k . (w @ X) as rows (P, K, 2F) over the free points X."""
-    p, k, f = len(w), len(e), w.shape[1]
-    rows = np.zeros((p, k, 2 * f))
-    rows[:, :, :f] = w[:, None, :] * e[None, :, 0, None]
-    rows[:, :, f:] = w[:, None, :] * e[None, :, 1, None]
-    return rows
-
-
-def _const(o: np.ndarray, centre=_ORIGIN, e: np.ndarray = _NORMALS) -> np.ndarray:
-    """The constant parts n_k . (o - centre) of _Rows._polygon's rows."""
-    rel = o - centre
-    return rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]
+def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> None:
+    """The plan on its side of every separating line, with ``margin``."""
+    lines = [ln for family in pb.lines for ln in family if ln.t1 > max(ln.t0, pb.t0)]
+    if not lines:
+        return
+    normal = np.array([ln.normal for ln in lines])
+    split = np.array([ln.split for ln in lines])
+    t0s = np.array([ln.t0 for ln in lines])
+    li, j, d, dt = _line_pieces(pb, st.h, lines)
+    if len(li):
+        bz = piece_maps(d, dt)
+        w = np.einsum("pab,pbf->paf", bz, st.free[j])    # (P, 4, F)
+        o = np.einsum("pab,pbd->pad", bz, q0[j])         # (P, 4, 2)
+        c = np.einsum("pab,pb->pa", piece_maps(pb.t0 + j * st.h + d - t0s[li], dt), split[li])
+        n = normal[li]
+        x = np.concatenate([-n[:, None, 0, None] * w, -n[:, None, 1, None] * w], axis=2)
+        bound = c + pb.radius + pb.margin
+        rhs = -(bound - (o[..., 0] * n[:, None, 0] + o[..., 1] * n[:, None, 1]))
+        rows.add(x.reshape(-1, 2 * st.nfree), rhs.reshape(-1), first=True)
+    t_end = pb.t0 + pb.horizon
+    past = [i for i, ln in enumerate(lines) if ln.t1 > t_end]
+    if past:  # at rest at the end point from t_end on
+        x = np.zeros((len(past), 2 * st.nfree))
+        rhs = np.zeros(len(past))
+        for k, i in enumerate(past):
+            ln = lines[i]
+            a = max(ln.t0, pb.t0, t_end)
+            if ln.t1 == np.inf:
+                c = ln.split[0]
+            else:
+                c = mul(piece_map(a - ln.t0, ln.t1 - a), ln.split).max()
+            x[k, st.nfree - 1] = -ln.normal[0]
+            x[k, 2 * st.nfree - 1] = -ln.normal[1]
+            rhs[k] = -(c + pb.radius + pb.margin)
+        rows.add(x, rhs, first=True)
 
 
-@lru_cache(maxsize=64)
-def _structure(knots: int, h: float) -> _Structure:
-    m = knots
-    nfree = m - 2
-    g = np.zeros((m + 3, nfree))
-    for i in range(3, m):
-        g[i, i - 3] = 1.0
-    g[m:, nfree - 1] = 1.0
-    scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
-    basis = scale * BASIS
-    free = tuple(mul(basis, g[j:j + 4]) for j in range(m))
-    vel = np.array([[0.0, 1, 0, 0], [0, 1, h, 0], [0, 1, 2 * h, 3 * h * h]])
-    acc = np.array([[0.0, 0, 2, 0], [0, 0, 2, 6 * h]])
-    limit_rows = []
-    for q in free:
-        out = []
-        for w in (mul(vel, q), mul(acc, q)):
-            rows = _polygon_x(w).reshape(len(w) * SIDES, -1)
-            keep = np.any(rows != 0.0, axis=1)
-            out += [rows[keep], keep]
-        limit_rows.append(tuple(out))
-    bz0 = piece_map(0.0, h)
-    pos_w = np.vstack([mul(bz0, q) for q in free])
-    acc_w = np.vstack([mul(acc, q) for q in free])
-    inner = np.arange(len(pos_w) - 1)
-    inner = inner[inner % 4 != 3]
-    ew = pos_w[inner + 1] - pos_w[inner]
-    moved = np.any(ew != 0.0, axis=1)
-    return _Structure(h, nfree, basis, free, vel, acc, tuple(limit_rows), bz0, pos_w,
-                      pos_w.sum(0), np.einsum("pi,pj->ij", pos_w, pos_w), acc_w,
-                      np.einsum("pi,pj->ij", acc_w, acc_w), inner, moved,
-                      _polygon_x(ew[moved]))
-
-
-def _pieces(pb: Problem, h: float, t_start: float, t_end: float):
-    """The parts of [t_start, t_end) within each of the plan's segments:
-    (segment, offset in it, duration)."""
-    out = []
-    for j in range(pb.knots):
-        s0, s1 = pb.t0 + j * h, pb.t0 + (j + 1) * h
-        a, b = max(s0, t_start), min(s1, t_end)
-        if b > a + 1e-12:
-            out.append((j, a - s0, b - a))
-    return out
-
-
-def _traj_points(traj: Trajectory, t_start: float, dt: float) -> np.ndarray:
-    """Bernstein points (4, 2) of ``traj`` on [t_start, t_start + dt], which
-    must lie within one of its segments (or in its rest before or after)."""
-    from .separation import _local
-    return mul(piece_map(0.0, dt), _local(traj, t_start))
+def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: tuple,
+               soft: bool) -> None:
+    """The plan within radio reach of each robot it must stay near (an
+    inscribed polygon around that robot's trajectory), over the horizon and
+    at its end point for as long as the other robot still moves."""
+    t_end = pb.t0 + pb.horizon
+    f = st.nfree
+    for traj, reach in near:
+        bound = max(reach - pb.range_margin, 0.0) * _INNER
+        e = _towards(np.asarray(pb.goal, float) - traj.end_state()[0])
+        j, d, dt, start = _segments(pb, st.h, traj.breaks)
+        bz = piece_maps(d, dt)
+        w = np.einsum("pab,pbf->paf", bz, st.free[j]).reshape(-1, f)   # (4P, F)
+        o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
+        centre = np.einsum("pab,pbd->pad", piece_maps(np.zeros_like(dt), dt),
+                           locals_at(traj, start)).reshape(-1, 2)
+        tail = traj.breaks[traj.breaks > t_end]
+        ends = np.append(tail, np.inf)
+        starts = np.concatenate([[t_end], tail])
+        cs = [traj.end_state()[0][None] if b == np.inf else
+              mul(piece_map(0.0, b - a), locals_at(traj, np.array([a]))[0])
+              for a, b in zip(starts, ends)]
+        tail_c = np.vstack(cs)
+        w_end = np.zeros((len(tail_c), f))
+        w_end[:, -1] = 1.0
+        w = np.vstack([w, w_end])
+        o = np.vstack([o, np.zeros((len(tail_c), 2))])
+        centre = np.vstack([centre, tail_c])
+        x = _polygon_x(w, e).reshape(-1, 2 * f)
+        rel = o - centre
+        rhs = (bound - (rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]))
+        extra = {rows.edges: np.full(len(x), -1.0)} if soft else None
+        rows.add(x, rhs.reshape(-1), extra, sides=SIDES)
 
 
 def solve(pb: Problem) -> Solution:
-    import daqp
+    return solve_each(pb, (pb.near,))[0]
 
+
+def solve_each(pb: Problem, options) -> list[Solution]:
+    """``solve`` of ``pb`` with ``near`` set to each of ``options`` in turn:
+    the rows and cost the options share are built once."""
     m = pb.knots
     st = _structure(m, pb.horizon / m)
     h, nf = st.h, st.nfree
-    g0 = np.zeros((m + 3, 2))
-    g0[:3] = initial_points(pb.position, pb.velocity, pb.acceleration, h)
-    maps = [(q, mul(st.basis, g0[j:j + 4])) for j, q in enumerate(st.free_maps)]
-    t_end = pb.t0 + pb.horizon
-    soft = pb.soft_near and bool(pb.near)
+    g0 = initial_points(pb.position, pb.velocity, pb.acceleration, h)
+    q0 = np.einsum("jak,kd->jad", st.fixed, g0)  # (M, 4, 2)
+    shared: dict[bool, tuple] = {}
+    out = []
+    for near in options:
+        soft = pb.soft_near and bool(near)
+        if soft not in shared:
+            shared[soft] = _common(pb, st, g0, q0, soft)
+        common, H, f = shared[soft]
+        rows = common.copy()
+        _near_rows(rows, pb, st, q0, near, soft)
+        A, b = rows.matrix()
+        z, fval, status = _qp(H, f, A, b, *rows.working())
+        excess = float((np.einsum("ij,j->i", A, z) - b).max()) if z is not None and len(b) else 0.0
+        if z is None or excess > ROW_TOLERANCE:
+            out.append(Solution(False, None, np.inf, 0.0, len(b), int(status)))
+            continue
+        X = np.stack([z[:nf], z[nf:2 * nf]], axis=1)
+        control = np.zeros((pb.knots + 3, 2))
+        control[:3] = g0
+        control[3:pb.knots] = X[:-1]
+        control[pb.knots:] = X[-1]
+        traj = _to_trajectory(control, pb.t0, h)
+        out.append(Solution(True, traj, float(fval), float(z[-1]) if soft else 0.0, len(b),
+                            int(status)))
+    return out
+
+
+def _common(pb: Problem, st: _Structure, g0: np.ndarray, q0: np.ndarray, soft: bool):
+    """The rows every option of ``solve_each`` has (limits, leash, lines),
+    and the cost (H, f)."""
+    nf = st.nfree
     leashed = bool(np.isfinite(pb.leash))
-    rows = _Rows(nf, len(st.length_rows) if leashed else 0, soft)
+    rows = _Rows(nf, len(st.length_x) if leashed else 0, soft)
     nvar = rows.n
-    e_end = np.zeros((1, nf))
-    e_end[0, -1] = 1.0
-    zero2 = np.zeros((1, 2))
 
-    # speed (velocity Bernstein points, degree 2) and acceleration (segment ends)
-    acc_o = []
-    for (vel_rows, vel_keep, acc_rows, acc_keep), (_, q0) in zip(st.limit_rows, maps):
-        for x_rows, keep, o, limit in ((vel_rows, vel_keep, mul(st.vel, q0), pb.max_speed),
-                                       (acc_rows, acc_keep, mul(st.acc, q0), pb.max_accel)):
-            rhs = np.asarray(limit, dtype=float)[..., None] * _INNER - _const(o)
-            rows.block(x_rows, rhs.reshape(-1)[keep])
-        acc_o.append(o)
-    pos_w = st.pos_w
-    pos_o = np.vstack([mul(st.bz0, q0) for _, q0 in maps])
+    # speed and acceleration within their polygons
+    const = np.einsum("rkd,kd->r", st.limit_g, g0)
+    limit = np.where(st.limit_speed, pb.max_speed, pb.max_accel)
+    rows.add(st.limit_x, limit * _INNER - const, drop_facts=False, sides=SIDES)
     if leashed:  # the plan's length, bounded by its control polygon's: docs/safety.md
-        eo = pos_o[st.inner + 1] - pos_o[st.inner]
+        eo = np.einsum("ek,kd->ed", st.edge_g, g0)
         fixed_length = float(np.hypot(eo[~st.moved, 0], eo[~st.moved, 1]).sum())
-        rows.lengths(st.length_rows, eo[st.moved], pb.leash - fixed_length)
+        eo = eo[st.moved]
+        p, k = st.length_x.shape[:2]
+        extra = np.zeros((p, k, p))
+        extra[np.arange(p), :, np.arange(p)] = -_INNER
+        rows.add(st.length_x.reshape(p * k, -1), -_const(eo).reshape(-1), drop_facts=False,
+                 sides=SIDES, extra=dict(enumerate(extra.reshape(p * k, p).T)))
+        total = np.zeros((1, nvar))
+        total[0, 2 * nf:2 * nf + p] = 1.0
+        rows.append(total, np.array([pb.leash - fixed_length]), first=True)
+    _beyond_rows(rows, pb, st, q0)
 
-    # separating lines
-    for family in pb.lines:
-        for ln in family:
-            lo, hi = max(ln.t0, pb.t0), ln.t1
-            if hi <= lo:
-                continue
-            for j, d, dt in _pieces(pb, h, lo, min(hi, t_end)):
-                q, q0 = maps[j]
-                bz = piece_map(d, dt)
-                c = mul(piece_map(pb.t0 + j * h + d - ln.t0, dt), ln.split)
-                rows.beyond(mul(bz, q), mul(bz, q0), ln.normal, c + pb.radius + pb.margin)
-            if hi > t_end:  # at rest at the end point from t_end on
-                a = max(lo, t_end)
-                c = ln.split[:1] if hi == np.inf else mul(piece_map(a - ln.t0, hi - a), ln.split)
-                c = np.array([c.max()])
-                rows.beyond(e_end, zero2, ln.normal, c + pb.radius + pb.margin)
-
-    # staying near (the access robot, or a relay)
-    for traj, reach in pb.near:
-        bound = max(reach - pb.range_margin, 0.0)
-        normals = _towards(np.asarray(pb.goal, float) - traj.end_state()[0])
-        cuts = [b for b in traj.breaks.tolist() if pb.t0 < b < t_end] + [t_end]
-        t = pb.t0
-        for cut in cuts:
-            for j, d, dt in _pieces(pb, h, t, cut):
-                q, q0 = maps[j]
-                bz = piece_map(d, dt)
-                rows.within(mul(bz, q), mul(bz, q0), _traj_points(traj, pb.t0 + j * h + d, dt),
-                            bound, soft=soft, normals=normals)
-            t = cut
-        tail = [b for b in traj.breaks.tolist() if b > t_end] + [np.inf]
-        t = t_end
-        for cut in tail:
-            if cut == np.inf:
-                centre = traj.end_state()[0][None]
-            else:
-                centre = _traj_points(traj, t, cut - t)
-            rows.within(np.repeat(e_end, len(centre), 0), np.zeros((len(centre), 2)), centre,
-                        bound, soft=soft, normals=normals)
-            t = cut
-
-    # cost: 0.5 z'Hz + f'z over z = (X_x, X_y[, slack])
+    # cost: 0.5 z'Hz + f'z
     goal = np.asarray(pb.goal, float)
     hx = np.zeros((nf, nf))
     fx = np.zeros((nf, 2))
     hx[-1, -1] += 2.0
     fx[-1] += -2.0 * goal
-    npts = len(pos_w)
+    npts = len(st.pos_w)
     wp = pb.progress / npts
     hx += 2 * wp * st.pos_gram
-    fx += 2 * wp * np.einsum("pi,pd->id", pos_w, pos_o - goal)
-    acc_w = st.acc_w
-    acc_o = np.vstack(acc_o)
-    ws = pb.smooth / len(acc_w)
+    pos_o = np.einsum("pk,kd->pd", st.pos_g, g0)
+    fx += 2 * wp * np.einsum("pi,pd->id", st.pos_w, pos_o - goal)
+    acc_o = np.einsum("pk,kd->pd", st.acc_g, g0)
+    ws = pb.smooth / len(st.acc_w)
     hx += 2 * ws * st.acc_gram
-    fx += 2 * ws * np.einsum("pi,pd->id", acc_w, acc_o)
+    fx += 2 * ws * np.einsum("pi,pd->id", st.acc_w, acc_o)
     fx -= np.asarray(pb.bias, float)[None, :] * st.pos_sum[:, None] / npts
     H = np.zeros((nvar, nvar))
     H[:nf, :nf] = hx
@@ -357,28 +418,57 @@ def solve(pb: Problem) -> Solution:
     if soft:
         H[-1, -1] = 2 * SOFT_WEIGHT
         f[-1] = SOFT_WEIGHT
-        rows._add(np.eye(nvar)[-1:] * -1.0, np.zeros(1))  # slack >= 0
+        slack = np.zeros((1, nvar))
+        slack[0, -1] = -1.0  # slack >= 0
+        rows.append(slack, np.zeros(1), first=True)
     H += 1e-9 * np.eye(nvar)
     lo, hi = 2 * nf, 2 * nf + rows.edges
     H[lo:hi, lo:hi] += 1e-4 * np.eye(hi - lo)  # the lengths have no cost: keep H definite
-    A, b = rows.matrix()
-    bl = np.full(len(b), -1e30)
-    sense = np.zeros(len(b), dtype=np.int32)
-    z, fval, status, _info = daqp.solve(np.ascontiguousarray(H), f, A, b, bl, sense)
-    z = np.asarray(z, dtype=float)
-    if status < 1 or not np.all(np.isfinite(z)):
-        return Solution(False, None, np.inf, 0.0, len(b), int(status))
-    excess = float((np.einsum("ij,j->i", A, z) - b).max()) if len(b) else 0.0
-    if excess > ROW_TOLERANCE:
-        return Solution(False, None, np.inf, 0.0, len(b), int(status))
-    X = np.stack([z[:nf], z[nf:2 * nf]], axis=1)
-    control = np.zeros((pb.knots + 3, 2))
-    control[:3] = initial_points(pb.position, pb.velocity, pb.acceleration, h)
-    control[3:pb.knots] = X[:-1]
-    control[pb.knots:] = X[-1]
-    traj = _to_trajectory(control, pb.t0, h)
-    slack = float(z[-1]) if soft else 0.0
-    return Solution(True, traj, float(fval), slack, len(b), int(status))
+    return rows, np.ascontiguousarray(H), f
+
+
+def _const(o: np.ndarray, centre=_ORIGIN, e: np.ndarray = _NORMALS) -> np.ndarray:
+    """n_k . (o - centre) for points o (P, 2): (P, K)."""
+    rel = o - centre
+    return rel[:, None, 0] * e[None, :, 0] + rel[:, None, 1] * e[None, :, 1]
+
+
+def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.ndarray,
+        group: np.ndarray):
+    """min 0.5 z'Hz + f'z subject to A z <= b, by DAQP: (z or None, value, status).
+
+    Most rows are never binding (the polygons have 16 sides), so DAQP first
+    sees only the rows ``start`` marks; every row the answer breaks is added
+    and the smaller problem solved again, until none is broken. H is
+    positive definite, so that answer is the one optimum of the whole
+    problem; and if a subset of the rows is infeasible, so is the whole."""
+    import daqp
+
+    work = start.copy()
+    active = np.zeros(0, dtype=np.int64)  # rows binding at the last answer: DAQP starts from them
+    passes = 0
+    while True:
+        passes += 1
+        if passes > LAZY_PASSES:
+            work[:] = True  # then every row at once
+        idx = np.flatnonzero(work)
+        sense = np.zeros(len(idx), dtype=np.int32)
+        sense[np.searchsorted(idx, active)] = 1
+        z, fval, status, info = daqp.solve(H, f, np.ascontiguousarray(A[idx]), b[idx],
+                                           np.full(len(idx), -1e30), sense)
+        z = np.asarray(z, dtype=float)
+        if status < 1 or not np.all(np.isfinite(z)):
+            return None, np.inf, status
+        miss = np.einsum("ij,j->i", A, z) - b
+        broken = np.flatnonzero((miss > LAZY_SLACK) & ~work)
+        if not len(broken):
+            return z, fval, status
+        # of a polygon's sides, the one a point is furthest beyond: the next
+        # pass may add its neighbour, but not all sixteen at once
+        order = broken[np.lexsort((-miss[broken], group[broken]))]
+        _, first = np.unique(group[order], return_index=True)
+        active = idx[np.asarray(info["lam"]) != 0.0]
+        work[order[first]] = True
 
 
 def _to_trajectory(control: np.ndarray, t0: float, h: float) -> Trajectory:

@@ -29,7 +29,7 @@ from typing import Literal
 
 import numpy as np
 
-from .corridor import Problem, Solution, solve
+from .corridor import Problem, Solution, solve, solve_each
 from .separation import canonical
 from .trajectory import Trajectory, resting
 
@@ -160,12 +160,10 @@ def decide(inp: RoundInputs) -> RoundDecision:
                    progress=cfg.progress, bias=bias)
     options = [(robot, ((traj, reach),)) for robot, traj, reach in inp.near] or [(None, ())]
     best: tuple[Solution, int | None] | None = None
-    solves = 0
-    rows = 0
-    for robot, near in options:
-        sol = solve(_with(base, near=near))
-        solves += 1
-        rows += sol.rows
+    solved = solve_each(base, [near for _, near in options])
+    solves = len(solved)
+    rows = sum(sol.rows for sol in solved)
+    for (robot, _), sol in zip(options, solved):
         # a relay must do better than the access robot by more than a tie: a
         # robot that can stay near its parent does, and leaves itself free
         # to be the relay of a sibling that cannot (PLAN.near)

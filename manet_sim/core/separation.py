@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bezier import bernstein, closest_to_origin
+from .bezier import bernstein, closest_many, closest_to_origin, piece_maps
 from .trajectory import Trajectory
 
 MAX_SPLITS = 5  # halvings of an interval whose hull comes too close
@@ -64,6 +64,25 @@ def _local(traj: Trajectory, t0: float) -> np.ndarray:
                      c[3]])
 
 
+def locals_at(traj: Trajectory, ts: np.ndarray) -> np.ndarray:
+    """``_local`` at every time in ``ts``: (P, 4, 2) power
+    coefficients of ``traj`` in time since each t (rest outside it)."""
+    ts = np.asarray(ts, float)
+    out = np.zeros((len(ts), 4, 2))
+    i = np.clip(np.searchsorted(traj.breaks, ts, side="right") - 1, 0, len(traj.coefs) - 1)
+    d = (ts - traj.breaks[i])[:, None]
+    c = traj.coefs[i]
+    out[:, 0] = c[:, 0] + d * (c[:, 1] + d * (c[:, 2] + d * c[:, 3]))
+    out[:, 1] = c[:, 1] + d * (2 * c[:, 2] + 3 * d * c[:, 3])
+    out[:, 2] = c[:, 2] + 3 * d * c[:, 3]
+    out[:, 3] = c[:, 3]
+    before, after = ts < traj.t_start, ts >= traj.t_end
+    out[before | after] = 0.0
+    out[before, 0] = traj.coefs[0, 0]
+    out[after, 0] = traj.end_state()[0]
+    return out
+
+
 def grid(a: Trajectory, b: Trajectory, start: float) -> list[float]:
     """Breakpoints of a and b after ``start``, with ``start`` first."""
     ts = np.concatenate([a.breaks, b.breaks])
@@ -77,35 +96,62 @@ def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
     some interval the committed pair comes closer than r_a + r_b + threshold
     even after MAX_SPLITS halvings (then neither robot may switch).
     Intervals that end by ``needed_from`` are past for the caller: skipped
-    (the grid, and so every later line, is the same whatever it is)."""
+    (the grid, and so every later line, is the same whatever it is).
+
+    Every interval of the grid is first taken whole, all at once; only one
+    whose hull comes too close is halved, on its own. The arithmetic does not
+    depend on ``needed_from``, so both robots of a pair get the same bits."""
     need = r_a + r_b + threshold
-    ts = grid(a, b, start)
+    ts = np.array(grid(a, b, start))
+    ends = np.append(ts[1:], np.inf)
+    la, lb = locals_at(a, ts), locals_at(b, ts)
+    rel = la - lb
+    pts = np.einsum("pab,pbd->pad", piece_maps(np.zeros(len(ts) - 1), ends[:-1] - ts[:-1]),
+                    rel[:-1])
+    z = np.vstack([closest_many(pts), rel[-1:, 0]])  # the last interval: at rest from then on
+    dist = np.hypot(z[:, 0], z[:, 1])
+    if dist[-1] < need:
+        return None
+    n = z / np.where(dist >= need, dist, 1.0)[:, None]
+    both = la + lb
+    split = (both[:, :, 0] * n[:, None, 0] + both[:, :, 1] * n[:, None, 1]) * 0.5
+    split[:, 0] += 0.5 * (r_b - r_a)
+    split[-1, 1:] = 0.0
     out: list[Line] = []
-    for k, t0 in enumerate(ts):
-        t1 = ts[k + 1] if k + 1 < len(ts) else np.inf
-        if t1 <= needed_from:
+    for k in np.flatnonzero(ends > needed_from).tolist():
+        if dist[k] >= need:
+            out.append(Line(float(ts[k]), float(ends[k]), n[k], split[k]))
             continue
-        stack = [(t0, t1, 0)]
-        while stack:
-            u0, u1, depth = stack.pop()
-            rel = _local(a, u0) - _local(b, u0)
-            pts = rel[:1] if u1 == np.inf else bernstein(rel, 0.0, u1 - u0)
-            z = closest_to_origin(pts)
-            dist = float(np.hypot(z[0], z[1]))
-            if dist < need:
-                if u1 == np.inf or depth >= MAX_SPLITS:
-                    return None
-                mid = 0.5 * (u0 + u1)
-                stack += [(mid, u1, depth + 1), (u0, mid, depth + 1)]
-                continue
-            n = z / dist
-            both = _local(a, u0) + _local(b, u0)
-            split = (both[:, 0] * n[0] + both[:, 1] * n[1]) * 0.5
-            split[0] += 0.5 * (r_b - r_a)
-            if u1 == np.inf:
-                split[1:] = 0.0
-            out.append(Line(u0, u1, n, split))
+        halves = _halved(a, b, r_a, r_b, need, float(ts[k]), float(ends[k]))
+        if halves is None:
+            return None
+        out += halves
     out.sort(key=lambda ln: ln.t0)
+    return out
+
+
+def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
+            t0: float, t1: float) -> list[Line] | None:
+    """The lines of an interval whose hull comes too close, halving it up
+    to MAX_SPLITS times; None if that is not enough."""
+    out = []
+    stack = [(0.5 * (t0 + t1), t1, 1), (t0, 0.5 * (t0 + t1), 1)]
+    while stack:
+        u0, u1, depth = stack.pop()
+        rel = _local(a, u0) - _local(b, u0)
+        z = closest_to_origin(bernstein(rel, 0.0, u1 - u0))
+        dist = float(np.hypot(z[0], z[1]))
+        if dist < need:
+            if depth >= MAX_SPLITS:
+                return None
+            mid = 0.5 * (u0 + u1)
+            stack += [(mid, u1, depth + 1), (u0, mid, depth + 1)]
+            continue
+        n = z / dist
+        both = _local(a, u0) + _local(b, u0)
+        split = (both[:, 0] * n[0] + both[:, 1] * n[1]) * 0.5
+        split[0] += 0.5 * (r_b - r_a)
+        out.append(Line(u0, u1, n, split))
     return out
 
 
