@@ -144,9 +144,9 @@ def rounds_csv(trace: Trace) -> str:
     out = _csv_writer(buf, ids)
     out.writerow(RoundLog.COLUMNS)
     out.writerows((ids[robot], k, f"{t0:.6f}", f"{t1:.6f}", status, waited, missing, f"{ms:.3f}",
-                   its, f"{viol:.3g}", avoid, near)
-                  for (robot, k, t0, t1, status, waited, missing, ms, its, viol, avoid, near)
-                  in trace.rounds.rows)
+                   its, f"{viol:.3g}", avoid, near, overrun)
+                  for (robot, k, t0, t1, status, waited, missing, ms, its, viol, avoid, near,
+                       overrun) in trace.rounds.rows)
     return buf.getvalue()
 
 

@@ -78,7 +78,7 @@ class RoundLog:
     """One row per planning round of one robot (what rounds.csv holds)."""
 
     COLUMNS = ("robot", "round", "t_start", "t_ready", "status", "waited", "missing",
-               "solve_ms", "iterations", "violation", "avoid", "near")
+               "solve_ms", "iterations", "violation", "avoid", "near", "overrun")
 
     def __init__(self):
         self.rows: list[tuple] = []
@@ -86,13 +86,16 @@ class RoundLog:
 
     def record(self, robot: int, round_: int, t_start: float, t_ready: float, status: str,
                waited: int, missing: int, seconds: float, iterations: int, violation: float,
-               avoid: int, near: int) -> None:
+               avoid: int, near: int, overrun: int = 0) -> None:
         """``status``: ok, relaxed (staying in range was impossible), fallback
         (nothing feasible; a plan better than the old tail was followed),
         braking (nothing feasible; stopping at once was best) or failed (the
-        old tail was kept)."""
+        old tail was kept). ``overrun``: 1 when the decision came after the
+        round's commit instant (only in live mode, where a solve takes real
+        time) and the committed trajectory was kept instead."""
         self.rows.append((robot, round_, t_start, t_ready, status, waited,
-                          missing, 1000.0 * seconds, iterations, violation, avoid, near))
+                          missing, 1000.0 * seconds, iterations, violation, avoid, near,
+                          overrun))
 
     def solver_stats(self) -> dict:
         """solves, median and p90 solve time (ms, wall clock), failures (no

@@ -144,8 +144,8 @@ def test_csv_rows_keep_their_columns_and_number_formatting():
         "0.250000,8,0.333333,4.000000,0.000000,0.000000,-1.000000,0.500000,,7,,0\n")
     assert report.rounds_csv(trace) == (
         "robot,round,t_start,t_ready,status,waited,missing,solve_ms,iterations,violation,"
-        "avoid,near\n"
-        "8,2,0.500000,0.512500,ok,1,0,12.346,17,1.5e-07,3,0\n")
+        "avoid,near,overrun\n"
+        "8,2,0.500000,0.512500,ok,1,0,12.346,17,1.5e-07,3,0,0\n")
 
 
 def test_ids_with_line_breaks_round_trip_in_every_csv():

@@ -119,3 +119,38 @@ def test_a_robot_plans_against_its_access_robots_plan_whenever_it_comes_in_time(
     late = [(me, acc, k) for me, acc, k, now, deadline in decisions
             if now < arrivals.get((me, acc, k), np.inf) <= deadline]
     assert not late
+
+
+# found by tests/test_safety.py: robot 3 heard robot 4's beacon, but every
+# copy of robot 4's plans was lost, and it planned as if robot 4 were not there
+BEACON_ONLY = {
+    "name": "beacon-only", "leader": 1, "seed": 0, "algorithm": "adaptive",
+    "time": {"t_max": 25.0, "sample_step": 0.01},
+    "radio": {"delay": {"model": "uniform", "low": 0.001, "high": 0.015625}, "loss": 0.2},
+    "robots": [{"id": 1, "start": [0.0, 0.0], "goal": [0.0, 0.0]},
+               {"id": 2, "start": [3.0, 0.0], "goal": [1.2, 0.0]},
+               {"id": 3, "start": [2.4, 0.0], "goal": [0.0, 1.2]},
+               {"id": 4, "start": [0.0, 3.6], "goal": [0.6, 0.0]},
+               {"id": 5, "start": [0.6, 0.0], "goal": [1.8, 0.0]}]}
+
+
+def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
+    left_out = []
+    original = sp.SafeRoundPlanner._inputs
+
+    def inputs(self, k, t_start, t_commit, access):
+        inp = original(self, k, t_start, t_commit, access)
+        there = {nb.index for nb in inp.neighbours}
+        for rid, info in self.agent.neighbours.items():
+            j = self._index_of[rid]
+            if info.heard_at >= t_start - sp.RECENT_BEACON * self.time.Tc and j not in there:
+                left_out.append((k, self.agent.index, j))
+        return inp
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", inputs)
+    result = manet_sim.simulate(manet_sim.load_scenario(BEACON_ONLY))
+    assert not left_out
+    assert result.summary["collisions"] == 0
+    # robot 3 lacked every plan of robot 4 in round 4 while it had its beacon
+    row = [r for r in result.trace.rounds.rows if r[0] == 2 and r[1] == 4][0]
+    assert row[4] == "blocked"

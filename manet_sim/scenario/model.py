@@ -97,7 +97,7 @@ class TimeConfig:
         "s; step of the trace samples in trajectories.csv and of every metric",
         0.05, check=in_range(0.0, 0.05))
     linger: float = key(
-        "s; simulated after every robot has arrived and stopped, then the run ends",
+        "s; the run ends once every robot has been at its goal and stopped this long",
         1.0, check=non_negative)
 
 

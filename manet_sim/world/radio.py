@@ -158,6 +158,21 @@ class Radio:
         return result
 
     def broadcast(self, sender: int, message) -> None:
+        sent = self.transmit(sender, message)
+        if sent is None:
+            return
+        targets, delays = sent
+        timeout, deliver = self.env.timeout, self._deliver
+        if isinstance(delays, float):
+            timeout(delays, (targets, message)).callbacks.append(self._deliver_all)
+        else:
+            for j, d in zip(targets, delays.tolist()):
+                timeout(d, (j, message)).callbacks.append(deliver)
+
+    def transmit(self, sender: int, message) -> tuple[list[int], float | np.ndarray] | None:
+        """The air's part of a broadcast: who is in range now, who loses it,
+        after what delay the others get it; logged. Returns (receivers,
+        delays: one number or one per receiver), or None if nobody gets it."""
         receivers, targets, d2 = self.receivers(sender)
         delays = self._delay(d2, receivers)
         lost = None
@@ -171,21 +186,24 @@ class Radio:
                 lost = bursts if lost is None else lost | bursts
         self.log.record(self.env.now, sender, message, receivers, delays, lost)
         if not targets:
-            return
-        timeout, deliver = self.env.timeout, self._deliver
+            return None
         if lost is not None:
             keep = ~lost
             targets = receivers[keep].tolist()
             if not isinstance(delays, float):
                 delays = delays[keep]
-        if isinstance(delays, float):
-            timeout(delays, (targets, message)).callbacks.append(self._deliver_all)
-        else:
-            for j, d in zip(targets, delays.tolist()):
-                timeout(d, (j, message)).callbacks.append(deliver)
+            if not targets:
+                return None
+        return targets, delays
+
+    def deliver(self, j: int, message) -> None:
+        """Hand ``message`` to robot j's handler for its type, if it has one."""
+        handlers = self._handlers.get(type(message))
+        if handlers is not None and handlers[j] is not None:
+            handlers[j](message)
 
     def _deliver_all(self, event) -> None:
-        targets, message = event._value
+        targets, message = event.value
         handlers = self._handlers.get(type(message))
         if handlers is None:
             return
@@ -195,7 +213,5 @@ class Radio:
                 fn(message)
 
     def _deliver(self, event) -> None:
-        j, message = event._value
-        handlers = self._handlers.get(type(message))
-        if handlers is not None and handlers[j] is not None:
-            handlers[j](message)
+        j, message = event.value
+        self.deliver(j, message)

@@ -41,13 +41,15 @@ class Clock:
 
 
 def periodic(env: simpy.Environment, clock: Clock, period: float, action: Callable[[int], None],
-             phase: float = 0.0):
-    """Process: call ``action(k)`` at each local time (k + phase) * period from now on."""
-    k = math.ceil(clock.local(env.now) / period - phase - 1e-9)
+             phase: float = 0.0, late: float = 0.0):
+    """Process: call ``action(k)`` at each local time (k + phase) * period from now on.
+    A tick found up to ``late`` seconds overdue still runs, at once (live
+    mode, where the loop can be late; in simulation ``late`` is 0)."""
+    k = math.ceil((clock.local(env.now) - late) / period - phase - 1e-9)
     while True:
         t_k = clock.sim_time((k + phase) * period)
-        if t_k >= env.now:
-            yield env.timeout(t_k - env.now)
+        if t_k >= env.now - late:
+            yield env.timeout(max(t_k - env.now, 0.0))
             action(k)
         k += 1
 
@@ -260,24 +262,27 @@ class RobotAgent:
         if self.planner is None:
             self._drive_home(self.env.now, after=self.kinematics.trajectory[self.index])
 
-    def run(self, Ts: float, beacon_period: float, Tc: float, depart_at: float = 0.0):
+    def run(self, Ts: float, beacon_period: float, Tc: float, depart_at: float = 0.0,
+            late: float = 0.0):
         """The robot's processes on its own clock: beacons (half a period
         after the other ticks, so that every robot ranks itself at a round on
         the announcements of half a period earlier), routing ticks, and, from
-        ``depart_at``, planning rounds or the `direct` drive."""
+        ``depart_at``, planning rounds or the `direct` drive. ``late``: see
+        ``periodic``."""
         self.router.start(self.env.now)
         self._routed([])
         self.announce(Tc, depart_at)
         self._beacon_period = beacon_period
-        self.env.process(periodic(self.env, self.clock, beacon_period, self.send_beacon, 0.5))
-        self.env.process(periodic(self.env, self.clock, Ts, self.routing_tick))
+        self.env.process(periodic(self.env, self.clock, beacon_period, self.send_beacon, 0.5,
+                                  late))
+        self.env.process(periodic(self.env, self.clock, Ts, self.routing_tick, late=late))
         yield self.env.timeout(max(depart_at - self.env.now, 0.0))
         if self.planner is None:
             if self.alive:
                 self._drive_home(self.env.now)
             return
         self.planner.freeze_topology()
-        yield from periodic(self.env, self.clock, Tc, self.planner.start_round)
+        yield from periodic(self.env, self.clock, Tc, self.planner.start_round, late=late)
 
     def announce(self, Tc: float, depart_at: float) -> None:
         """At switch-on, a planner that needs it tells its neighbours the

@@ -17,6 +17,8 @@ S = ``wait_fraction`` Tc) runs in four steps:
    waits for the new one's plan instead.
 3. It hands what it holds to ``core.safe_round.decide``.
    After ``compute_time`` it broadcasts the decision as its round-k PLAN.
+   (In live mode the solve takes real time: a decision ready only after T_k
+   is an ``overrun``, and the committed trajectory stays.)
 4. At T_k it switches to the decided trajectory.
 """
 
@@ -29,7 +31,8 @@ import simpy
 
 from ..core.messages import Plan
 from ..core.ordering import Rank, plans_before
-from ..core.safe_round import THRESHOLD, Neighbour, RoundInputs, SafeConfig, decide
+from ..core.safe_round import THRESHOLD, Neighbour, RoundDecision, RoundInputs, SafeConfig, \
+    decide
 from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
 from .planning import TreeView, handover_candidates
@@ -229,7 +232,10 @@ class SafeRoundPlanner(TreeView):
     def _round(self, k: int):
         agent, env = self.agent, self.env
         me = agent.index
-        t_start = env.now
+        # the round's own schedule on the robot's clock, not when the process
+        # ran: the same instant in simulation, earlier in live mode, where the
+        # loop may be late; commit instants then stay on the plans' knots
+        t_start = agent.clock.sim_time(k * self.time.Tc)
         self.round_k = k
         self._round_seq = max(agent.announced_at, default=None)  # the beacon this round ranks on
         own = agent.kinematics.trajectory[me]
@@ -237,7 +243,7 @@ class SafeRoundPlanner(TreeView):
         agent.send(mid)  # the mid copy
         if self._last_plan is None or self._last_plan.round < k - 1:
             self._last_plan = mid
-        t_commit = agent.clock.sim_time(agent.clock.local(t_start) + self.commit_offset)
+        t_commit = agent.clock.sim_time(k * self.time.Tc + self.commit_offset)
         deadline = t_commit - self.cfg.compute_time
         earliest = min(t_start + self.delay_bound + AFTER_DELIVERY, deadline)
         self._positions[k] = (own.state(earliest)[0], own.state(t_commit)[0])
@@ -269,6 +275,12 @@ class SafeRoundPlanner(TreeView):
             yield env.timeout(self.cfg.compute_time)
             if not agent.alive:
                 return
+        # live mode: a decision ready after the commit instant comes too late
+        # to switch to; the committed trajectory stays, and that is its plan
+        overrun = int(env.now > t_commit)
+        if overrun:
+            decision = RoundDecision("kept", agent.kinematics.trajectory[me],
+                                     avoided=decision.avoided, solves=decision.solves)
         kept = decision.trajectory is agent.kinematics.trajectory[me]
         if not kept:
             self._own_near = None if decision.near is None else self.team[decision.near].id
@@ -288,7 +300,7 @@ class SafeRoundPlanner(TreeView):
             return
         self.log.record(me, k, t_start, t_commit, decision.status, waited, missing, seconds,
                         decision.solves, decision.slack, len(decision.avoided),
-                        int(decision.near is not None))
+                        int(decision.near is not None), overrun)
 
     def _heard_since(self, j: int, k: int, t_start: float) -> bool:
         """Robot j was in radio range lately although every copy of its
@@ -328,8 +340,13 @@ class SafeRoundPlanner(TreeView):
         own = agent.kinematics.trajectory[me]
         p, v, _ = agent.kinematics.state()
         sensed = set(self._sensed(me).tolist())
+        # a robot heard lately only by its beacons (every copy of its plans
+        # lost) is a neighbour too: it is near, and its plan is missing
+        recent = t_start - RECENT_BEACON * self.time.Tc
+        beaconed = {self._index_of[rid] for rid, info in agent.neighbours.items()
+                    if info.heard_at >= recent}
         neighbours = []
-        for j in set(self.plans) | sensed:
+        for j in set(self.plans) | sensed | beaconed:
             if j == me:
                 continue
             other = self.team[j].spec.params
