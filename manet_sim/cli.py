@@ -94,6 +94,16 @@ def build_parser() -> argparse.ArgumentParser:
             json_help="print {scenario, seed, runs: [summary, ...]} as JSON")
     cmp.add_argument("--no-plots", action="store_true", help="with --out: skip the figures")
 
+    live = sub.add_parser("live", help="run one scenario live: robots on asyncio over UDP on "
+                                       "loopback, in scaled wall-clock time")
+    live.add_argument("file", metavar="FILE", help="scenario YAML file")
+    live.add_argument("--speed", type=_speed, default=1.0,
+                      help="simulated seconds per wall-clock second (default: 1)")
+    live.add_argument("--algorithm", choices=ALGORITHMS, help="override the scenario's algorithm")
+    _common(live, out="output folder (default: a new folder under runs/)",
+            json_help="print the summary object alone, as JSON")
+    live.add_argument("--no-plots", action="store_true", help="skip the figures")
+
     val = sub.add_parser("validate", help="load and check a scenario, run nothing")
     val.add_argument("file", metavar="FILE", help="scenario YAML file")
 
@@ -120,6 +130,16 @@ def build_parser() -> argparse.ArgumentParser:
     plt.add_argument("--animate", action="store_true",
                      help="for a run: also write mission.gif")
     return parser
+
+
+def _speed(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value <= 1000:
+        raise argparse.ArgumentTypeError(f"expected a number above 0 and at most 1000, got {text!r}")
+    return value
 
 
 def _workers(text: str) -> int:
@@ -202,6 +222,41 @@ def _run(args) -> int:
     else:
         print(human_summary(result.summary))
         print(f"  written to          {out}")
+    return EXIT_OK
+
+
+def _live(args) -> int:
+    """Like run, on the live shell (manet_sim.live); Ctrl-C stops the run,
+    whose outputs are still written, with exit status 130."""
+    from .live import run_live
+    from .report import human_summary, write_run
+    from .world import AlgorithmUnavailable
+
+    scenario = _load(args.file, args.overrides, refused={"seed": "--seed"})
+    changes = {}
+    if args.algorithm:
+        changes["algorithm"] = args.algorithm
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    scenario = dataclasses.replace(scenario, **changes)
+    out = args.out or _default_out(scenario.name + "-live", scenario.algorithm, scenario.seed)
+    _prepare_out(out, args.force)
+    try:
+        run = run_live(scenario, args.speed)
+    except AlgorithmUnavailable as exc:
+        raise UsageError(f"{args.file}: algorithm: {exc}; try --algorithm direct") from None
+    result = run.result
+    write_run(result, out)
+    if not args.no_plots:
+        _figures(result, out)
+    if args.json:
+        print(json.dumps(result.summary, allow_nan=False))
+    else:
+        print(human_summary(result.summary))
+        print(f"  written to          {out}")
+    if run.interrupted:
+        print("manet-sim: interrupted; the run so far is written", file=sys.stderr)
+        return 130
     return EXIT_OK
 
 
@@ -366,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": _run, "compare": _compare, "validate": _validate, "sweep": _sweep,
-                "plot": _plot, "schema": _schema}[args.command](args)
+                "plot": _plot, "schema": _schema, "live": _live}[args.command](args)
     except ScenarioError as exc:
         for problem in exc.problems:
             print(problem, file=sys.stderr)

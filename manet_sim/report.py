@@ -232,4 +232,12 @@ def human_summary(summary: dict) -> str:
     unarrived = [r["id"] for r in s["robots"] if r["arrival_s"] is None]
     if unarrived:
         lines.append(f"  not arrived         {', '.join(map(str, unarrived))}")
+    live = s.get("live")
+    if live:
+        dropped = sum(live["dropped"].values())
+        lines.append(f"  live                x{live['speed']:g}, latency median "
+                     f"{_fmt(live['latency_median_ms'], ' ms')}, p99 "
+                     f"{_fmt(live['latency_p99_ms'], ' ms')} (simulated), {live['overruns']} "
+                     f"overruns, {dropped} datagrams dropped"
+                     + (", interrupted" if live["interrupted"] else ""))
     return "\n".join(lines)

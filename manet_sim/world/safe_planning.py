@@ -121,6 +121,7 @@ class SafeRoundPlanner(TreeView):
         self._round_seq: int | None = None
         self._own_near = None  # whom the committed trajectory stays near (its PLANs say so)
         self._last_plan: Plan | None = None  # the newest PLAN sent
+        self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
 
     # --- what the robot announces ---------------------------------------------
@@ -244,7 +245,7 @@ class SafeRoundPlanner(TreeView):
         if self._last_plan is None or self._last_plan.round < k - 1:
             self._last_plan = mid
         t_commit = agent.clock.sim_time(k * self.time.Tc + self.commit_offset)
-        deadline = t_commit - self.cfg.compute_time
+        deadline = t_commit - max(self.cfg.compute_time, self.reserve)
         earliest = min(t_start + self.delay_bound + AFTER_DELIVERY, deadline)
         self._positions[k] = (own.state(earliest)[0], own.state(t_commit)[0])
         for old in [r for r in self._positions if r < k - 4 * self.cfg.frozen_after]:

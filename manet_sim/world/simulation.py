@@ -57,11 +57,12 @@ class World:
     ``radio_type`` carrying the messages (``Radio``, or one over sockets).
     ``extra_delay`` (s) is added to the delay bound the `safe` planner
     assumes: live mode's allowance for real transit and scheduling; ticks
-    found up to ``late`` (s) overdue still run (``robot.periodic``)."""
+    found up to ``late`` (s) overdue still run (``robot.periodic``); the
+    `safe` planner stops waiting ``reserve`` (s) before its commit instant."""
 
     def __init__(self, env, scenario: Scenario, radio_type,
                  probe: Callable[[float, RoutingTable], None] | None = None,
-                 extra_delay: float = 0.0, late: float = 0.0):
+                 extra_delay: float = 0.0, late: float = 0.0, reserve: float = 0.0):
         if scenario.algorithm not in AVAILABLE_ALGORITHMS:
             raise AlgorithmUnavailable(
                 f"'{scenario.algorithm}' is not available in this build "
@@ -106,6 +107,7 @@ class World:
                 for agent in agents:
                     agent.planner = SafeRoundPlanner(agent, scenario, sensed, agents,
                                                      recorder.rounds, leash, bound)
+                    agent.planner.reserve = reserve
             else:
                 for agent in agents:
                     agent.planner = RoundPlanner(agent, scenario, sensed, agents, recorder.rounds)
