@@ -83,6 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="skip the figures (trajectories, layers, distances, connectivity)")
     run.add_argument("--animate", action="store_true",
                      help="also write mission.gif: robots, safety discs, links, access tree")
+    run.add_argument("--view", action="store_true",
+                     help="also write view.html, the interactive replay (manet-sim view)")
 
     cmp = sub.add_parser("compare", help="run several algorithms on one scenario, side by side")
     cmp.add_argument("file", metavar="FILE", help="scenario YAML file")
@@ -123,6 +125,19 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also draw each metric against each swept parameter into DIR/plots/")
     swp.add_argument("--dry-run", action="store_true",
                      help="check the sweep and list its runs, run nothing")
+    swp.add_argument("--keep-traces", choices=("failed", "all"),
+                     help="also keep the run folders of the runs that collided or were "
+                          "infeasible (failed), or of all, in DIR/traces/RUN_ID/ "
+                          "(manet-sim view opens them)")
+
+    view = sub.add_parser("view", help="write RUN_DIR/view.html: a self-contained, interactive "
+                                       "replay of a run")
+    view.add_argument("dir", metavar="RUN_DIR", type=Path, help="a run's output folder")
+
+    exp = sub.add_parser("export", help="write a run as MCAP with Foxglove's schemas")
+    exp.add_argument("dir", metavar="RUN_DIR", type=Path, help="a run's output folder")
+    exp.add_argument("--mcap", metavar="FILE", type=Path, required=True,
+                     help="the MCAP file to write (replaced if it exists)")
 
     plt = sub.add_parser("plot", help="draw the figures of a run's folder or a sweep's results")
     plt.add_argument("dir", metavar="DIR", type=Path,
@@ -217,11 +232,36 @@ def _run(args) -> int:
         from .plots import animate
         animate(result.trace, out / "mission.gif",
                 f"{result.scenario.name} · {result.scenario.algorithm}")
+    if args.view:
+        from .view import write_view
+        write_view(out)
     if args.json:
         print(json.dumps(result.summary, allow_nan=False))
     else:
         print(human_summary(result.summary))
         print(f"  written to          {out}")
+    return EXIT_OK
+
+
+def _view(args) -> int:
+    from .run_folder import RunFolderError
+    from .view import ViewError, write_view
+    try:
+        path = write_view(args.dir)
+    except (RunFolderError, ViewError) as exc:
+        raise UsageError(str(exc)) from None
+    print(f"  view {path}")
+    return EXIT_OK
+
+
+def _export(args) -> int:
+    from .export import ExportError, export_mcap
+    from .run_folder import RunFolderError
+    try:
+        count = export_mcap(args.dir, args.mcap)
+    except (RunFolderError, ExportError) as exc:
+        raise UsageError(str(exc)) from None
+    print(f"  mcap {args.mcap} ({count} messages)")
     return EXIT_OK
 
 
@@ -334,7 +374,7 @@ def _sweep(args) -> int:
     bar = _progress(len(todo))
     try:
         sw.execute(todo, pool, results, progress=lambda run, outcome: bar.update(1),
-                   in_flight=2 * args.workers)
+                   in_flight=2 * args.workers, keep=args.keep_traces)
     except KeyboardInterrupt:
         bar.close()
         print(f"manet-sim: interrupted; {len(results.records)} of {len(spec.runs)} runs kept in "
@@ -421,7 +461,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": _run, "compare": _compare, "validate": _validate, "sweep": _sweep,
-                "plot": _plot, "schema": _schema, "live": _live}[args.command](args)
+                "plot": _plot, "schema": _schema, "live": _live, "view": _view,
+                "export": _export}[args.command](args)
     except ScenarioError as exc:
         for problem in exc.problems:
             print(problem, file=sys.stderr)

@@ -24,7 +24,10 @@ from .trace import NO_ACCESS, NO_LAYER, RoundLog, Trace
 
 TRAJECTORY_COLUMNS = ("t", "robot", "x", "y", "vx", "vy", "ax", "ay", "layer", "access",
                       "update", "alive")
-MESSAGE_COLUMNS = ("id", "t_send", "t_deliver", "kind", "src", "dst", "status")
+MESSAGE_COLUMNS = ("id", "t_send", "t_deliver", "kind", "src", "dst", "status",
+                   "term", "update", "layer", "round")  # the last four: payload fields, if any
+PLAN_COLUMNS = ("robot", "round", "segment", "t_start", "t_end",
+                "c0x", "c0y", "c1x", "c1y", "c2x", "c2y", "c3x", "c3y")
 TEMP_TRIES = 100  # random temporary names tried before giving up, as tempfile does
 
 
@@ -126,14 +129,43 @@ def messages_csv(trace: Trace) -> str:
     return buf.getvalue()
 
 
+def _payload_fields(message) -> tuple:
+    """term, update, layer, round of a message ('' where it has none)."""
+    def get(name):
+        value = getattr(message, name, None)
+        return "" if value is None else value
+    return get("term"), get("update"), get("layer"), get("round")
+
+
 def _message_rows(trace: Trace, ids: list[str], t_end: float):
+    payloads = trace.messages.payloads
+    fields: dict[int, tuple] = {}
     for m, t_send, t_deliver, kind, src, dst, lost in trace.messages.rows():
+        extra = fields.get(m)
+        if extra is None:
+            fields.clear()
+            extra = fields[m] = _payload_fields(payloads[m])
         if dst is None:
-            yield (m, f"{t_send:.9f}", "", kind, ids[src], "", "unheard")
+            yield (m, f"{t_send:.9f}", "", kind, ids[src], "", "unheard", *extra)
             continue
         status = "lost" if lost else ("delivered" if t_deliver <= t_end else "in_flight")
         when = "" if lost else f"{t_deliver:.9f}"
-        yield (m, f"{t_send:.9f}", when, kind, ids[src], ids[dst], status)
+        yield (m, f"{t_send:.9f}", when, kind, ids[src], ids[dst], status, *extra)
+
+
+def plans_csv(trace: Trace) -> str:
+    """Every round's plan: one row per segment of the trajectory the robot
+    followed from that round on, with its power coefficients in t - t_start
+    (``core.trajectory``), exact to the last bit (repr of the floats)."""
+    ids = [str(i) for i in trace.ids]
+    buf = io.StringIO()
+    out = _csv_writer(buf, ids)
+    out.writerow(PLAN_COLUMNS)
+    for robot, k, traj in trace.rounds.plans:
+        for j, (c, t0, t1) in enumerate(zip(traj.coefs, traj.breaks[:-1], traj.breaks[1:])):
+            out.writerow((ids[robot], k, j, repr(float(t0)), repr(float(t1)),
+                          *(repr(float(x)) for x in c.reshape(-1))))
+    return buf.getvalue()
 
 
 def rounds_csv(trace: Trace) -> str:
@@ -144,9 +176,10 @@ def rounds_csv(trace: Trace) -> str:
     out = _csv_writer(buf, ids)
     out.writerow(RoundLog.COLUMNS)
     out.writerows((ids[robot], k, f"{t0:.6f}", f"{t1:.6f}", status, waited, missing, f"{ms:.3f}",
-                   its, f"{viol:.3g}", avoid, near, overrun)
+                   its, f"{viol:.3g}", avoid, near, overrun,
+                   *(" ".join(ids[j] for j in group) for group in groups))
                   for (robot, k, t0, t1, status, waited, missing, ms, its, viol, avoid, near,
-                       overrun) in trace.rounds.rows)
+                       overrun, groups) in trace.rounds.rows)
     return buf.getvalue()
 
 
@@ -165,6 +198,7 @@ def write_run(result: Result, out: Path) -> list[Path]:
     }
     if result.trace.rounds.rows:
         files["rounds.csv"] = rounds_csv(result.trace)
+        files["plans.csv"] = plans_csv(result.trace)
     files["scenario.yaml"] = to_yaml(result.scenario)
     result.summary["provenance"] = collect()
     files["summary.json"] = summary_json(result.summary)  # last: its presence marks a whole run

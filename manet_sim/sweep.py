@@ -71,15 +71,30 @@ class SweepSetupError(Exception):
 # --- the task, run in a worker -------------------------------------------------
 
 
-def run_task(source: str, data: dict) -> dict:
-    """Simulate one run; never raises for a failure of the run itself."""
+KEEP_TRACES = ("failed", "all")
+TRACES_DIR = "traces"  # DIR/traces/RUN_ID/: kept run folders
+
+
+def run_task(source: str, data: dict, keep: str | None = None,
+             folder: str | None = None) -> dict:
+    """Simulate one run; never raises for a failure of the run itself. With
+    ``keep`` ("failed": runs that collided or were infeasible; "all") the
+    worker writes the run's folder (as ``manet-sim run --no-plots``) into
+    ``folder``; ``trace`` in the outcome then names it."""
     started = time.perf_counter()
     try:
         from .pipeline import simulate
         from .scenario.load import build_scenario
         from .scenario.yaml_source import Document
-        summary = simulate(build_scenario(Document(source, data))).summary
-        return {"status": "ok", "error": None, "summary": summary,
+        result = simulate(build_scenario(Document(source, data)))
+        summary = result.summary
+        kept = None
+        if keep == "all" or (keep == "failed" and (not summary["feasible"]
+                                                   or summary["collisions"])):
+            from .report import write_run
+            write_run(result, Path(folder))
+            kept = folder
+        return {"status": "ok", "error": None, "summary": summary, "trace": kept,
                 "wall_s": round(time.perf_counter() - started, 3)}
     except Exception as exc:  # noqa: BLE001 - recorded with the run, the sweep goes on
         return {"status": "error", "error": f"{type(exc).__name__}: {exc}", "summary": None,
@@ -298,9 +313,13 @@ def repeat_command(run: RunSpec) -> str:
 
 
 def record_of(run: RunSpec, outcome: dict) -> dict:
-    return {"run_id": run.run_id, "params": run.params, "replicate": run.replicate,
-            "seed": run.seed, "command": repeat_command(run), "status": outcome["status"],
-            "error": outcome["error"], "wall_s": outcome["wall_s"], "summary": outcome["summary"]}
+    record = {"run_id": run.run_id, "params": run.params, "replicate": run.replicate,
+              "seed": run.seed, "command": repeat_command(run), "status": outcome["status"],
+              "error": outcome["error"], "wall_s": outcome["wall_s"],
+              "summary": outcome["summary"]}
+    if outcome.get("trace"):
+        record["trace"] = f"{TRACES_DIR}/{run.run_id}"
+    return record
 
 
 # --- running -------------------------------------------------------------------------
@@ -311,10 +330,13 @@ class ExecutorBroke(Exception):
 
 
 def execute(runs: list[RunSpec], pool: Pool, results: Results, *, progress=None,
-            task=run_task, in_flight: int | None = None) -> int:
+            task=run_task, in_flight: int | None = None, keep: str | None = None) -> int:
     """Run ``runs`` on ``pool``, appending each record as it finishes; returns
     the number recorded. At most ``in_flight`` tasks are queued at a time (two
-    per worker by default), so Ctrl-C and a lost cluster cost little."""
+    per worker by default), so Ctrl-C and a lost cluster cost little. With
+    ``keep``, the workers write the folders of the runs it names under
+    ``results.out / TRACES_DIR`` (which they must be able to reach: local
+    processes and a LocalCluster can)."""
     limit = in_flight or 2 * max(1, os.cpu_count() or 1)
     queue = iter(runs)
     running: dict[cf.Future, RunSpec] = {}
@@ -325,7 +347,8 @@ def execute(runs: list[RunSpec], pool: Pool, results: Results, *, progress=None,
             run = next(queue, None)
             if run is None:
                 return
-            running[pool.executor.submit(task, *run.task())] = run
+            extra = (keep, str(results.out / TRACES_DIR / run.run_id)) if keep else ()
+            running[pool.executor.submit(task, *run.task(), *extra)] = run
 
     try:
         fill()

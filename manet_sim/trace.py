@@ -78,24 +78,31 @@ class RoundLog:
     """One row per planning round of one robot (what rounds.csv holds)."""
 
     COLUMNS = ("robot", "round", "t_start", "t_ready", "status", "waited", "missing",
-               "solve_ms", "iterations", "violation", "avoid", "near", "overrun")
+               "solve_ms", "iterations", "violation", "avoid", "near", "overrun",
+               "waited_ids", "missing_ids", "avoided_ids", "near_ids")
 
     def __init__(self):
         self.rows: list[tuple] = []
         self.resent = 0  # PLANs sent again because a neighbour's PLAN showed it lacked them
+        self.plans: list[tuple] = []  # (robot, round, trajectory followed from that round)
+
+    def plan(self, robot: int, round_: int, trajectory) -> None:
+        """The trajectory robot ``robot`` follows after round ``round_`` (plans.csv)."""
+        self.plans.append((robot, round_, trajectory))
 
     def record(self, robot: int, round_: int, t_start: float, t_ready: float, status: str,
                waited: int, missing: int, seconds: float, iterations: int, violation: float,
-               avoid: int, near: int, overrun: int = 0) -> None:
+               avoid: int, near: int, overrun: int = 0, ids: tuple = ((), (), (), ())) -> None:
         """``status``: ok, relaxed (staying in range was impossible), fallback
         (nothing feasible; a plan better than the old tail was followed),
         braking (nothing feasible; stopping at once was best) or failed (the
         old tail was kept). ``overrun``: 1 when the decision came after the
         round's commit instant (only in live mode, where a solve takes real
-        time) and the committed trajectory was kept instead."""
+        time) and the committed trajectory was kept instead. ``ids``: the
+        robots (indices) waited for, missing, avoided and stayed near."""
         self.rows.append((robot, round_, t_start, t_ready, status, waited,
                           missing, 1000.0 * seconds, iterations, violation, avoid, near,
-                          overrun))
+                          overrun, tuple(tuple(int(j) for j in group) for group in ids)))
 
     def solver_stats(self) -> dict:
         """solves, median and p90 solve time (ms, wall clock), failures (no

@@ -58,10 +58,8 @@ def test_foreign_truncated_and_garbage_datagrams_are_dropped_and_counted():
     def inject(world, channel):
         radio = world.radio
         loop = asyncio.get_running_loop()
-        good = None
 
         async def stray():
-            nonlocal good
             # from a socket that is not a robot's: to the channel and to a robot
             out, _ = await loop.create_datagram_endpoint(asyncio.DatagramProtocol,
                                                          local_addr=("127.0.0.1", 0))

@@ -137,15 +137,16 @@ def tiny_trace(ids):
 
 def test_csv_rows_keep_their_columns_and_number_formatting():
     trace = tiny_trace((7, 8))
-    trace.rounds.record(1, 2, 0.5, 0.5125, "ok", 1, 0, 0.0123456, 17, 1.5e-7, 3, 0)
+    trace.rounds.record(1, 2, 0.5, 0.5125, "ok", 1, 0, 0.0123456, 17, 1.5e-7, 3, 0,
+                        ids=((0,), (), (0, 1), (0,)))
     assert report.trajectories_csv(trace) == (
         "t,robot,x,y,vx,vy,ax,ay,layer,access,update,alive\n"
         "0.250000,7,1.000000,-2.500000,0.000000,0.000000,0.000000,0.000000,0,,3,1\n"
         "0.250000,8,0.333333,4.000000,0.000000,0.000000,-1.000000,0.500000,,7,,0\n")
     assert report.rounds_csv(trace) == (
         "robot,round,t_start,t_ready,status,waited,missing,solve_ms,iterations,violation,"
-        "avoid,near,overrun\n"
-        "8,2,0.500000,0.512500,ok,1,0,12.346,17,1.5e-07,3,0,0\n")
+        "avoid,near,overrun,waited_ids,missing_ids,avoided_ids,near_ids\n"
+        "8,2,0.500000,0.512500,ok,1,0,12.346,17,1.5e-07,3,0,0,7,,7 8,7\n")
 
 
 def test_ids_with_line_breaks_round_trip_in_every_csv():

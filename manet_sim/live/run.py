@@ -75,7 +75,7 @@ async def live(scenario: Scenario, speed: float = 1.0, on_start=None) -> LiveRun
     trace = world.freeze()
     summary = summarize(trace, scenario=scenario.name, algorithm=scenario.algorithm,
                         seed=scenario.seed)
-    overruns = sum(row[-1] for row in trace.rounds.rows)
+    overruns = sum(row[12] for row in trace.rounds.rows)
     summary["live"] = radio.stats.to_dict(overruns, interrupted)
     return LiveRun(Result(scenario, trace, summary), interrupted)
 
@@ -99,4 +99,5 @@ def _warm_up(scenario: Scenario) -> None:
         solve(Problem(0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2), scenario.time.Tp,
                       scenario.planner.knots, 1.0, 1.0, 0.1, leash=1.0))
     else:
-        import scipy.optimize  # noqa: F401 - the paper profile's SLSQP
+        from scipy import optimize  # the paper profile's SLSQP
+        assert optimize.minimize

@@ -260,19 +260,22 @@ class RoundPlanner(TreeView):
         pending = {j for j in awaited
                    if self.plans.get(j) is None or self.plans[j].round != k}
         waited = len(pending)
+        waited_for = tuple(sorted(pending))
         if pending:
             event = env.event()
             self._waiting = (k, pending, event)
             yield env.any_of([event, env.timeout(self.cfg.wait_fraction * self.time.Tc)])
             self._waiting = None
         missing = len(pending)
+        missing_ids = tuple(sorted(pending))
         if not agent.alive:
             return
-        avoid = []
+        avoid, avoided = [], []
         for j in col + obstacles + distressed:
             q = self._prediction(j, positions[j])
             if q is not None:
                 avoid.append((q, params.radius + self.team[j].spec.params.radius))
+                avoided.append(j)
         courtesy = []  # robots ranked after this one: a soft clearance (module doc)
         courtesy_cost = (self.cfg.courtesy_weight, self.cfg.courtesy_zone)
         for j in ranks if courtesy_cost[0] > 0 else ():
@@ -356,5 +359,8 @@ class RoundPlanner(TreeView):
         for copy in range(1, self.cfg.plan_copies):
             env.timeout(copy * self.cfg.copy_gap).callbacks.append(
                 lambda _, plan=plan: agent.send(plan))
+        self.log.plan(me, k, prediction)
+        near_ids = (near_robots[best],) if near_robots[best] is not None else ()
         self.log.record(me, k, t_start, t_ready, status, waited, missing, sol.seconds,
-                        sol.iterations, sol.violation, len(avoid), len(near_options[0]))
+                        sol.iterations, sol.violation, len(avoid), len(near_options[0]),
+                        ids=(waited_for, missing_ids, tuple(avoided), near_ids))

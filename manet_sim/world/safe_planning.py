@@ -299,9 +299,14 @@ class SafeRoundPlanner(TreeView):
             agent.kinematics.follow(me, decision.trajectory)
         if not agent.alive:
             return
+        waited_for = (access,) if waited else ()
+        self.log.plan(me, k, decision.trajectory)
         self.log.record(me, k, t_start, t_commit, decision.status, waited, missing, seconds,
                         decision.solves, decision.slack, len(decision.avoided),
-                        int(decision.near is not None), overrun)
+                        int(decision.near is not None), overrun,
+                        (waited_for, waited_for if missing else (),
+                         decision.avoided + decision.frozen,
+                         () if decision.near is None else (decision.near,)))
 
     def _heard_since(self, j: int, k: int, t_start: float) -> bool:
         """Robot j was in radio range lately although every copy of its
