@@ -59,25 +59,40 @@ def test_a_neighbour_heard_lately_whose_plan_was_lost_blocks_the_round(monkeypat
     assert s["collisions"] == 0
 
 
-def test_a_robot_missing_from_a_neighbours_plan_sends_its_own_again(monkeypatch):
-    """A PLAN whose ``holds`` leaves out a robot that had sent one makes that
-    robot send its newest plan again (ANSWER_COPIES times), at most once per
-    RESEND_GAP; a PLAN that holds it changes nothing."""
-    answers = []  # (time, robot, answered the PLAN of, it was held)
-    original = sp.SafeRoundPlanner._answer_if_unheard
+def test_a_robot_missing_from_a_neighbours_plan_or_beacon_sends_its_own_again(monkeypatch):
+    """A PLAN whose ``holds``, or a beacon whose ``heard``, leaves out a robot
+    makes that robot send its newest plan again (ANSWER_COPIES times), at
+    most once per RESEND_GAP; one that names it changes nothing."""
+    sent = []       # (time, robot): every answer
+    triggers = []   # (kind, the robot was named in the message, it answered)
+    original_answer = sp.SafeRoundPlanner._answer
+    original_plan = sp.SafeRoundPlanner._answer_if_unheard
+    original_beacon = sp.SafeRoundPlanner.on_beacon
 
-    def spy(self, msg):
+    def answer(self):
         before = self.log.resent
-        original(self, msg)
+        original_answer(self)
         if self.log.resent > before:
-            answers.append((self.env.now, self.agent.id, msg.robot,
-                            msg.holds is not None and self.agent.id in msg.holds))
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_answer_if_unheard", spy)
+            sent.append((self.env.now, self.agent.id))
+
+    def spy(kind, original, named):
+        def wrapped(self, msg):
+            before = len(sent)
+            original(self, msg)
+            triggers.append((kind, named(self, msg), len(sent) > before))
+        return wrapped
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_answer", answer)
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_answer_if_unheard", spy(
+        "plan", original_plan, lambda self, m: m.holds is None or self.agent.id in m.holds))
+    monkeypatch.setattr(sp.SafeRoundPlanner, "on_beacon", spy(
+        "beacon", original_beacon, lambda self, m: m.heard is None or self.agent.id in m.heard))
     s = manet_sim.simulate(lossy()).summary
-    assert answers and s["solver"]["resent"] == sp.ANSWER_COPIES * len(answers)
-    assert not any(held for *_, held in answers)
+    assert sent and s["solver"]["resent"] == sp.ANSWER_COPIES * len(sent)
+    assert not any(answered for _, named, answered in triggers if named)
+    assert {kind for kind, _, answered in triggers if answered} == {"plan", "beacon"}
     by_robot = {}
-    for t, robot, *_ in answers:
+    for t, robot in sent:
         by_robot.setdefault(robot, []).append(t)
     for times in by_robot.values():
         assert np.all(np.diff(times) >= sp.RESEND_GAP - 1e-12)
@@ -148,6 +163,9 @@ def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
         return inp
 
     monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", inputs)
+    # without the answers to beacons (which here get robot 4's plan to robot 3 in time),
+    # so that the case arises
+    monkeypatch.setattr(sp.SafeRoundPlanner, "on_beacon", lambda self, beacon: None)
     result = manet_sim.simulate(manet_sim.load_scenario(BEACON_ONLY))
     assert not left_out
     assert result.summary["collisions"] == 0

@@ -55,7 +55,8 @@ def test_rounds_and_messages_name_the_robots_and_payloads(run_1):
     for r in rounds:
         for col in ("waited_ids", "missing_ids", "avoided_ids", "near_ids"):
             assert set(r[col].split()) <= ids - {r["robot"]}
-        assert len(r["waited_ids"].split()) == int(r["waited"])
+        assert bool(r["waited_ids"]) == (int(r["waited"]) > 0)
+        assert set(r["missing_ids"].split()) <= set(r["waited_ids"].split())
         assert len(r["avoided_ids"].split()) >= int(r["avoid"])
     assert any(r["near_ids"] for r in rounds) and any(r["avoided_ids"] for r in rounds)
     msgs = rows(out / "messages.csv")

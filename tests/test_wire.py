@@ -33,7 +33,8 @@ def trajectories(draw):
 
 
 beacons = st.builds(Beacon, robot, i32, st.none() | st.integers(0, 32767),
-                    st.integers(0, 65535), st.none() | st.tuples(finite, finite))
+                    st.integers(0, 65535), st.none() | st.tuples(finite, finite),
+                    st.none() | st.lists(robot, max_size=len(IDS)).map(tuple))
 syncs = st.builds(Sync, i32, i32, i32, robot, i32, robot)
 plans = st.builds(Plan, robot, i32, trajectories(), st.booleans(), st.none() | robot,
                   st.none() | st.lists(robot, max_size=len(IDS)).map(tuple))
@@ -88,7 +89,7 @@ def test_wrong_magic_version_type_and_team_are_refused():
         with pytest.raises(wire.WireError):
             wire.decode(wire.HEADER.pack(*bad) + good[wire.HEADER.size:], IDS)
     # a robot index in the payload outside the team
-    payload = struct.pack("!HihHBdd", 99, 3, 1, 4, 1, 0.5, -1.0)
+    payload = struct.pack("!HihHBddh", 99, 3, 1, 4, 1, 0.5, -1.0, -1)
     with pytest.raises(wire.WireError):
         wire.decode(wire.HEADER.pack(*head[:3], len(payload), *head[4:]) + payload, IDS)
 

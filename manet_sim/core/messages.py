@@ -26,6 +26,9 @@ class Beacon:
     layer: int | None
     neighbours: int
     position: tuple[float, float] | None = None
+    # `safe` only: the robots it heard from in the last beacon period (None: not said);
+    # a robot missing from it answers with its newest plan
+    heard: tuple | None = None
 
 
 

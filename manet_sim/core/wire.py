@@ -5,7 +5,8 @@ A datagram is a fixed header and a payload, big-endian, packed with
 
     header  magic "MS" | version u8 | type u8 | payload length u16 |
             sender index u16 | t_send f64 | delay f32           (20 bytes)
-    BEACON  robot u16 | seq i32 | layer i16 | neighbours u16 | has position u8 | x f64 | y f64
+    BEACON  robot u16 | seq i32 | layer i16 | neighbours u16 | has position u8 | x f64 | y f64 |
+            heard count i16 | heard u16 each
     SYNC    term i32 | update i32 | precedence i32 | leader u16 | layer i32 | sender u16
     PLAN    robot u16 | round i32 | distress u8 | near i16 | holds count i16 | holds u16 each |
             segments u16 | breaks f64 (segments + 1) | coefficients f64 (segments x 4 x 2)
@@ -38,7 +39,7 @@ HEADER = struct.Struct("!2sBBHHdf")
 TYPES = {Beacon: 1, Sync: 2, Plan: 3}
 _BEACON = struct.Struct("!HihHBdd")
 _SYNC = struct.Struct("!iiiHiH")
-_PLAN = struct.Struct("!HiBhh")
+_PLAN = struct.Struct("!HiBh")  # then the holds: count i16 and ids
 _NONE = -1
 
 
@@ -121,7 +122,8 @@ def _payload(message, index_of: dict) -> bytes:
         return _BEACON.pack(index_of[message.robot], message.seq,
                             _NONE if message.layer is None else message.layer,
                             message.neighbours, pos is not None,
-                            *(pos if pos is not None else (0.0, 0.0)))
+                            *(pos if pos is not None else (0.0, 0.0))) + \
+            _ids(message.heard, index_of)
     if isinstance(message, Sync):
         return _SYNC.pack(message.term, message.update, message.precedence,
                           index_of[message.leader], message.layer, index_of[message.sender])
@@ -129,8 +131,8 @@ def _payload(message, index_of: dict) -> bytes:
         traj = message.trajectory
         holds = message.holds
         head = _PLAN.pack(index_of[message.robot], message.round, message.distress,
-                          _index(message.near, index_of), _NONE if holds is None else len(holds))
-        held = struct.pack(f"!{len(holds or ())}H", *(index_of[h] for h in holds or ()))
+                          _index(message.near, index_of))
+        held = _ids(holds, index_of)
         m = len(traj.coefs)
         body = struct.pack("!H", m) + np.asarray(traj.breaks, ">f8").tobytes() + \
             np.asarray(traj.coefs, ">f8").tobytes()
@@ -138,14 +140,32 @@ def _payload(message, index_of: dict) -> bytes:
     raise TypeError(f"no wire format for {type(message).__name__}")
 
 
+def _ids(robots: tuple | None, index_of: dict) -> bytes:
+    """A count (-1 for None) and the robots' indices."""
+    if robots is None:
+        return struct.pack("!h", _NONE)
+    return struct.pack(f"!h{len(robots)}H", len(robots), *(index_of[r] for r in robots))
+
+
+def _read_ids(buf: memoryview, at: int, ids: tuple) -> tuple[tuple | None, int]:
+    (count,) = struct.unpack_from("!h", buf, at)
+    at += 2
+    if count == _NONE:
+        return None, at
+    if count < 0:
+        raise WireError(f"robot count {count}")
+    return tuple(_robot(i, ids) for i in struct.unpack_from(f"!{count}H", buf, at)), at + 2 * count
+
+
 def _beacon(buf: memoryview, ids: tuple) -> Beacon:
-    if len(buf) != _BEACON.size:
-        raise WireError(f"BEACON payload of {len(buf)} bytes, expected {_BEACON.size}")
-    robot, seq, layer, neighbours, has_pos, x, y = _BEACON.unpack(buf)
+    robot, seq, layer, neighbours, has_pos, x, y = _BEACON.unpack_from(buf)
     if has_pos > 1:
         raise WireError("BEACON position flag is not 0 or 1")
+    heard, at = _read_ids(buf, _BEACON.size, ids)
+    if at != len(buf):
+        raise WireError(f"BEACON payload of {len(buf)} bytes, expected {at}")
     return Beacon(_robot(robot, ids), seq, None if layer == _NONE else layer, neighbours,
-                  (x, y) if has_pos else None)
+                  (x, y) if has_pos else None, heard)
 
 
 def _sync(buf: memoryview, ids: tuple) -> Sync:
@@ -156,16 +176,10 @@ def _sync(buf: memoryview, ids: tuple) -> Sync:
 
 
 def _plan(buf: memoryview, ids: tuple) -> Plan:
-    robot, round_, distress, near, count = _PLAN.unpack_from(buf)
+    robot, round_, distress, near = _PLAN.unpack_from(buf)
     if distress > 1:
         raise WireError("PLAN distress flag is not 0 or 1")
-    at = _PLAN.size
-    holds = None
-    if count != _NONE:
-        if count < 0:
-            raise WireError(f"PLAN holds count {count}")
-        holds = tuple(_robot(i, ids) for i in struct.unpack_from(f"!{count}H", buf, at))
-        at += 2 * count
+    holds, at = _read_ids(buf, _PLAN.size, ids)
     (m,) = struct.unpack_from("!H", buf, at)
     at += 2
     if m < 1 or len(buf) != at + 8 * (m + 1) + 64 * m:

@@ -133,6 +133,8 @@ class RobotAgent:
         by_seq = self.beacons.setdefault(beacon.robot, {})
         by_seq[beacon.seq] = info
         by_seq.pop(beacon.seq - 3, None)
+        if self.planner is not None and hasattr(self.planner, "on_beacon"):
+            self.planner.on_beacon(beacon)
 
     def _on_plan(self, plan: Plan) -> None:
         if self.alive and self.planner is not None:
@@ -146,7 +148,10 @@ class RobotAgent:
         self.announced_at[k] = self.announced
         self.announced_at.pop(k - 3, None)
         p = self.kinematics.positions()[self.index]
-        self.send(Beacon(self.id, k, layer, self.announced[1], (float(p[0]), float(p[1]))))
+        heard = self.planner.heard() if self.planner is not None and hasattr(
+            self.planner, "heard") else None
+        self.send(Beacon(self.id, k, layer, self.announced[1], (float(p[0]), float(p[1])),
+                         heard))
 
     # --- routing ----------------------------------------------------------------
 

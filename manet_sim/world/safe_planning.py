@@ -121,6 +121,7 @@ class SafeRoundPlanner(TreeView):
         self._round_seq: int | None = None
         self._own_near = None  # whom the committed trajectory stays near (its PLANs say so)
         self._last_plan: Plan | None = None  # the newest PLAN sent
+        self._plan_heard_at: dict[int, float] = {}  # robot -> when a PLAN of it last came
         self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
 
@@ -135,8 +136,26 @@ class SafeRoundPlanner(TreeView):
 
     # --- the radio ---------------------------------------------------------------
 
+    def heard(self) -> tuple:
+        """The robots heard from (beacon or plan) in the last beacon period,
+        for this robot's beacon: a neighbour missing from it answers."""
+        since = self.env.now - self.time.beacon_period
+        beacons = self.agent.neighbours
+        return tuple(a.id for a in self.team
+                     if self._plan_heard_at.get(a.index, -np.inf) >= since
+                     or (a.id in beacons and beacons[a.id].heard_at >= since))
+
+    def on_beacon(self, beacon) -> None:
+        """A neighbour's beacon says whom it heard lately: if not this robot,
+        although it is in range now (the beacon came), the neighbour may be
+        about to plan without it; it gets this robot's newest plan at once
+        (docs/safety.md, loss)."""
+        if beacon.heard is not None and self.agent.id not in beacon.heard:
+            self._answer()
+
     def on_plan(self, msg: Plan) -> None:
         j = self._index_of[msg.robot]
+        self._plan_heard_at[j] = self.env.now
         rounds = self.plans.setdefault(j, {})
         rounds[msg.round] = msg.trajectory
         if len(rounds) > KEEP_ROUNDS:
@@ -163,6 +182,12 @@ class SafeRoundPlanner(TreeView):
             return
         if msg.round - 1 > self._last_plan.round:
             return  # nothing of that round to answer with
+        self._answer()
+
+    def _answer(self) -> None:
+        """Send the newest plan again, ANSWER_COPIES times, at most once per RESEND_GAP."""
+        if self._last_plan is None:
+            return
         now = self.env.now
         if now - self._resent_at < RESEND_GAP:
             return
@@ -253,12 +278,15 @@ class SafeRoundPlanner(TreeView):
         if earliest > env.now:
             yield env.timeout(earliest - env.now)
         waited = 0
+        waited_for = []
         while True:  # the routing view may change while it waits: wait for the new one
             access = self._access()
             if access is None or not self._plans_before_me(access) or \
                     k in self.plans.get(access, {}) or deadline <= env.now:
                 break
             waited = 1
+            if access not in waited_for:
+                waited_for.append(access)
             event = env.event()
             self._waiting = (k, access, event)
             yield env.any_of([event, env.timeout(deadline - env.now)])
@@ -299,12 +327,11 @@ class SafeRoundPlanner(TreeView):
             agent.kinematics.follow(me, decision.trajectory)
         if not agent.alive:
             return
-        waited_for = (access,) if waited else ()
         self.log.plan(me, k, decision.trajectory)
         self.log.record(me, k, t_start, t_commit, decision.status, waited, missing, seconds,
                         decision.solves, decision.slack, len(decision.avoided),
                         int(decision.near is not None), overrun,
-                        (waited_for, waited_for if missing else (),
+                        (tuple(waited_for), (access,) if missing else (),
                          decision.avoided + decision.frozen,
                          () if decision.near is None else (decision.near,)))
 
