@@ -207,18 +207,23 @@ def _figures(result, out: Path) -> None:
     write_figures(result.trace, out, f"{result.scenario.name} · {result.scenario.algorithm}")
 
 
-def _run(args) -> int:
-    from .pipeline import simulate
-    from .report import human_summary, write_run
-    from .world import AlgorithmUnavailable
-
+def _scenario_of(args) -> Scenario:
+    """The scenario of run and live: the file, --set, then --algorithm and --seed."""
     scenario = _load(args.file, args.overrides, refused={"seed": "--seed"})
     changes = {}
     if args.algorithm:
         changes["algorithm"] = args.algorithm
     if args.seed is not None:
         changes["seed"] = args.seed
-    scenario = dataclasses.replace(scenario, **changes)
+    return dataclasses.replace(scenario, **changes)
+
+
+def _run(args) -> int:
+    from .pipeline import simulate
+    from .report import human_summary, write_run
+    from .world import AlgorithmUnavailable
+
+    scenario = _scenario_of(args)
     out = args.out or _default_out(scenario.name, scenario.algorithm, scenario.seed)
     _prepare_out(out, args.force)
     try:
@@ -272,13 +277,7 @@ def _live(args) -> int:
     from .report import human_summary, write_run
     from .world import AlgorithmUnavailable
 
-    scenario = _load(args.file, args.overrides, refused={"seed": "--seed"})
-    changes = {}
-    if args.algorithm:
-        changes["algorithm"] = args.algorithm
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    scenario = dataclasses.replace(scenario, **changes)
+    scenario = _scenario_of(args)
     out = args.out or _default_out(scenario.name + "-live", scenario.algorithm, scenario.seed)
     _prepare_out(out, args.force)
     try:

@@ -83,6 +83,15 @@ class SocketRadio(Radio):
         endpoint.transport.sendto(data, self.channel_addr)
 
 
+def _decode(data: bytes, radio: SocketRadio):
+    """(header, message), or None for a datagram that does not decode (counted)."""
+    try:
+        return wire.decode(data, radio.ids)
+    except wire.WireError:
+        radio.stats.malformed += 1
+        return None
+
+
 class Channel(asyncio.DatagramProtocol):
     def __init__(self, radio: SocketRadio):
         self.radio = radio
@@ -102,11 +111,10 @@ class Channel(asyncio.DatagramProtocol):
         if len(data) > wire.MAX_DATAGRAM:
             stats.oversized += 1
             return
-        try:
-            head, message = wire.decode(data, radio.ids)
-        except wire.WireError:
-            stats.malformed += 1
+        decoded = _decode(data, radio)
+        if decoded is None:
             return
+        head, message = decoded
         if head.sender != sender:
             stats.foreign += 1
             return
@@ -141,11 +149,10 @@ class RobotEndpoint(asyncio.DatagramProtocol):
         if addr[:2] != radio.channel_addr[:2]:
             stats.foreign += 1
             return
-        try:
-            head, message = wire.decode(data, radio.ids)
-        except wire.WireError:
-            stats.malformed += 1
+        decoded = _decode(data, radio)
+        if decoded is None:
             return
+        head, message = decoded
         now = radio.env.now
         stats.received += 1
         stats.latency.append(now - head.t_send)
