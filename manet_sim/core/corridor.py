@@ -44,6 +44,7 @@ ROW_TOLERANCE = 1e-5  # m (or m/s, m/s^2): what a solution may miss a row by; DA
                       # about 1e-6, and the margins of docs/safety.md are 100 times this
 SOFT_WEIGHT = 1e4   # on the squared range slack of the relaxed form
 LAZY_PASSES = 8     # rounds of adding broken rows before DAQP gets them all at once
+FEW_BROKEN = 96    # rows: up to this many broken rows are all added at once
 LAZY_SLACK = 1e-9   # m: how far a row left out may be missed before it is added
 _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
@@ -368,6 +369,43 @@ def solve_each(pb: Problem, options) -> list[Solution]:
     return out
 
 
+@lru_cache(maxsize=64)
+def _fixed(knots: int, h: float, leashed: bool, soft: bool, progress: float, smooth: float):
+    """What ``_common`` builds the same for every problem of this shape: the
+    speed, acceleration and leash rows over all unknowns (their right-hand
+    sides change), the leash total's row, and H."""
+    st = _structure(knots, h)
+    nf = st.nfree
+    edges = len(st.length_x) if leashed else 0
+    nvar = 2 * nf + edges + soft
+    limit = np.zeros((len(st.limit_x), nvar))
+    limit[:, :2 * nf] = st.limit_x
+    leash = total = None
+    if leashed:
+        p, k = st.length_x.shape[:2]
+        leash = np.zeros((p, k, nvar))
+        leash[:, :, :2 * nf] = st.length_x
+        leash[np.arange(p), :, 2 * nf + np.arange(p)] = -_INNER
+        leash = leash.reshape(p * k, nvar)
+        total = np.zeros((1, nvar))
+        total[0, 2 * nf:2 * nf + p] = 1.0
+    hx = np.zeros((nf, nf))
+    hx[-1, -1] += 2.0
+    hx += 2 * (progress / len(st.pos_w)) * st.pos_gram
+    hx += 2 * (smooth / len(st.acc_w)) * st.acc_gram
+    H = np.zeros((nvar, nvar))
+    H[:nf, :nf] = hx
+    H[nf:2 * nf, nf:2 * nf] = hx
+    if soft:
+        H[-1, -1] = 2 * SOFT_WEIGHT
+    H += 1e-9 * np.eye(nvar)
+    H[2 * nf:2 * nf + edges, 2 * nf:2 * nf + edges] += 1e-4 * np.eye(edges)  # the lengths have
+    # no cost: keep H definite
+    for m in (limit,) + ((leash, total) if leashed else ()):
+        m.setflags(write=False)
+    return limit, leash, total, np.ascontiguousarray(H)
+
+
 def _common(pb: Problem, st: _Structure, g0: np.ndarray, q0: np.ndarray, soft: bool):
     """The rows every option of ``solve_each`` has (limits, leash, lines),
     and the cost (H, f)."""
@@ -375,56 +413,38 @@ def _common(pb: Problem, st: _Structure, g0: np.ndarray, q0: np.ndarray, soft: b
     leashed = bool(np.isfinite(pb.leash))
     rows = _Rows(nf, len(st.length_x) if leashed else 0, soft)
     nvar = rows.n
+    limit_rows, leash_rows, total, H = _fixed(pb.knots, st.h, leashed, soft,
+                                              float(pb.progress), float(pb.smooth))
 
     # speed and acceleration within their polygons
     const = np.einsum("rkd,kd->r", st.limit_g, g0)
     limit = np.where(st.limit_speed, pb.max_speed, pb.max_accel)
-    rows.add(st.limit_x, limit * _INNER - const, drop_facts=False, sides=SIDES)
+    rows.append(limit_rows, limit * _INNER - const, sides=SIDES)
     if leashed:  # the plan's length, bounded by its control polygon's: docs/safety.md
         eo = np.einsum("ek,kd->ed", st.edge_g, g0)
         fixed_length = float(np.hypot(eo[~st.moved, 0], eo[~st.moved, 1]).sum())
-        eo = eo[st.moved]
-        p, k = st.length_x.shape[:2]
-        extra = np.zeros((p, k, p))
-        extra[np.arange(p), :, np.arange(p)] = -_INNER
-        rows.add(st.length_x.reshape(p * k, -1), -_const(eo).reshape(-1), drop_facts=False,
-                 sides=SIDES, extra=dict(enumerate(extra.reshape(p * k, p).T)))
-        total = np.zeros((1, nvar))
-        total[0, 2 * nf:2 * nf + p] = 1.0
+        rows.append(leash_rows, -_const(eo[st.moved]).reshape(-1), sides=SIDES)
         rows.append(total, np.array([pb.leash - fixed_length]), first=True)
     _beyond_rows(rows, pb, st, q0)
 
     # cost: 0.5 z'Hz + f'z
     goal = np.asarray(pb.goal, float)
-    hx = np.zeros((nf, nf))
     fx = np.zeros((nf, 2))
-    hx[-1, -1] += 2.0
     fx[-1] += -2.0 * goal
-    npts = len(st.pos_w)
-    wp = pb.progress / npts
-    hx += 2 * wp * st.pos_gram
+    wp = pb.progress / len(st.pos_w)
     pos_o = np.einsum("pk,kd->pd", st.pos_g, g0)
     fx += 2 * wp * np.einsum("pi,pd->id", st.pos_w, pos_o - goal)
     acc_o = np.einsum("pk,kd->pd", st.acc_g, g0)
-    ws = pb.smooth / len(st.acc_w)
-    hx += 2 * ws * st.acc_gram
-    fx += 2 * ws * np.einsum("pi,pd->id", st.acc_w, acc_o)
-    fx -= np.asarray(pb.bias, float)[None, :] * st.pos_sum[:, None] / npts
-    H = np.zeros((nvar, nvar))
-    H[:nf, :nf] = hx
-    H[nf:2 * nf, nf:2 * nf] = hx
+    fx += 2 * (pb.smooth / len(st.acc_w)) * np.einsum("pi,pd->id", st.acc_w, acc_o)
+    fx -= np.asarray(pb.bias, float)[None, :] * st.pos_sum[:, None] / len(st.pos_w)
     f = np.zeros(nvar)
     f[:nf], f[nf:2 * nf] = fx[:, 0], fx[:, 1]
     if soft:
-        H[-1, -1] = 2 * SOFT_WEIGHT
         f[-1] = SOFT_WEIGHT
         slack = np.zeros((1, nvar))
         slack[0, -1] = -1.0  # slack >= 0
         rows.append(slack, np.zeros(1), first=True)
-    H += 1e-9 * np.eye(nvar)
-    lo, hi = 2 * nf, 2 * nf + rows.edges
-    H[lo:hi, lo:hi] += 1e-4 * np.eye(hi - lo)  # the lengths have no cost: keep H definite
-    return rows, np.ascontiguousarray(H), f
+    return rows, H.copy(), f  # DAQP is handed its own copy of the cached H
 
 
 def _const(o: np.ndarray, centre=_ORIGIN, e: np.ndarray = _NORMALS) -> np.ndarray:
@@ -438,13 +458,15 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
     """min 0.5 z'Hz + f'z subject to A z <= b, by DAQP: (z or None, value, status).
 
     Most rows are never binding (the polygons have 16 sides), so DAQP first
-    sees only the rows ``start`` marks; every row the answer breaks is added
+    sees only the rows ``start`` marks; the rows the answer breaks are added
+    (all of them when they are few, else per polygon the side broken most)
     and the smaller problem solved again, until none is broken. H is
     positive definite, so that answer is the one optimum of the whole
     problem; and if a subset of the rows is infeasible, so is the whole."""
     import daqp
 
     work = start.copy()
+    low = np.full(len(b), -1e30)
     active = np.zeros(0, dtype=np.int64)  # rows binding at the last answer: DAQP starts from them
     passes = 0
     while True:
@@ -454,8 +476,7 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
         idx = np.flatnonzero(work)
         sense = np.zeros(len(idx), dtype=np.int32)
         sense[np.searchsorted(idx, active)] = 1
-        z, fval, status, info = daqp.solve(H, f, np.ascontiguousarray(A[idx]), b[idx],
-                                           np.full(len(idx), -1e30), sense)
+        z, fval, status, info = daqp.solve(H, f, A[idx], b[idx], low[:len(idx)], sense)
         z = np.asarray(z, dtype=float)
         if status < 1 or not np.all(np.isfinite(z)):
             return None, np.inf, status
@@ -465,9 +486,12 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
             return z, fval, status
         # of a polygon's sides, the one a point is furthest beyond: the next
         # pass may add its neighbour, but not all sixteen at once
+        active = idx[np.asarray(info["lam"]) != 0.0]
+        if len(broken) <= FEW_BROKEN:
+            work[broken] = True  # a pass costs more than the rows: take them all
+            continue
         order = broken[np.lexsort((-miss[broken], group[broken]))]
         _, first = np.unique(group[order], return_index=True)
-        active = idx[np.asarray(info["lam"]) != 0.0]
         work[order[first]] = True
 
 
@@ -475,5 +499,6 @@ def _to_trajectory(control: np.ndarray, t0: float, h: float) -> Trajectory:
     """The B-spline as a piecewise cubic (no BLAS)."""
     m = len(control) - 3
     scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
-    coefs = np.stack([mul(BASIS, control[j:j + 4]) for j in range(m)]) * scale
+    windows = np.stack([control[j:j + 4] for j in range(m)])  # (M, 4, 2)
+    coefs = np.einsum("ab,jbd->jad", BASIS, windows) * scale
     return Trajectory(t0 + np.arange(m + 1) * h, coefs)
