@@ -116,9 +116,9 @@ def test_a_rerun_skips_finished_runs(tmp_path):
 
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
 def test_an_interrupted_sweep_keeps_whole_lines_and_resumes_to_the_same_results(tmp_path, how):
-    # 30 runs: enough left after the third that the signal lands mid-sweep
-    # even on a loaded machine (one run takes a fraction of a second)
-    total = 30
+    # 60 runs: enough left after the third that the signal lands mid-sweep
+    # even on a loaded machine (one run takes about 0.2 s)
+    total = 60
     text = REDUCED.replace("seeds: 2", f"seeds: {total // 2}").replace(
         "[direct, collision-only]", "[collision-only]")
     path = sweep_file(tmp_path, text)
