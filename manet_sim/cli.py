@@ -220,7 +220,7 @@ def _scenario_of(args) -> Scenario:
 
 def _run(args) -> int:
     from .pipeline import simulate
-    from .report import human_summary, write_run
+    from .report import write_run
     from .world import AlgorithmUnavailable
 
     scenario = _scenario_of(args)
@@ -240,12 +240,17 @@ def _run(args) -> int:
     if args.view:
         from .view import write_view
         write_view(out)
-    if args.json:
+    _print_summary(result, out, args.json)
+    return EXIT_OK
+
+
+def _print_summary(result, out: Path, as_json: bool) -> None:
+    from .report import human_summary
+    if as_json:
         print(json.dumps(result.summary, allow_nan=False))
     else:
         print(human_summary(result.summary))
         print(f"  written to          {out}")
-    return EXIT_OK
 
 
 def _view(args) -> int:
@@ -274,7 +279,7 @@ def _live(args) -> int:
     """Like run, on the live shell (manet_sim.live); Ctrl-C stops the run,
     whose outputs are still written, with exit status 130."""
     from .live import run_live
-    from .report import human_summary, write_run
+    from .report import write_run
     from .world import AlgorithmUnavailable
 
     scenario = _scenario_of(args)
@@ -288,11 +293,7 @@ def _live(args) -> int:
     write_run(result, out)
     if not args.no_plots:
         _figures(result, out)
-    if args.json:
-        print(json.dumps(result.summary, allow_nan=False))
-    else:
-        print(human_summary(result.summary))
-        print(f"  written to          {out}")
+    _print_summary(result, out, args.json)
     if run.interrupted:
         print("manet-sim: interrupted; the run so far is written", file=sys.stderr)
         return 130

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.trajectory import Trajectory
 from .run_folder import read_run
 from .view import PLANS_FILE, plans_by_robot
 
@@ -64,7 +65,8 @@ def export_mcap(run_dir: Path, path: Path) -> int:
     scenario, trace = read_run(run_dir)
     ids = [str(i) for i in trace.ids]
     n = len(ids)
-    plans = plans_by_robot(run_dir / PLANS_FILE, ids)
+    plans = [[Trajectory(breaks, coefs) for breaks, coefs, _ in robot_plans]
+             for robot_plans in plans_by_robot(run_dir / PLANS_FILE, ids)]
     rounds = []
     rounds_path = run_dir / "rounds.csv"
     if rounds_path.is_file():
@@ -142,10 +144,10 @@ def export_mcap(run_dir: Path, path: Path) -> int:
                 if a >= 0:
                     access_pts += [point(*p[i]), point(*p[a])]
                 plan = _plan_at(plans[i], t)
-                if plan is not None and plan[0][-1] > t:
-                    ts = np.linspace(t, plan[0][-1], 16)
+                if plan is not None and plan.t_end > t:
+                    ts = np.linspace(t, plan.t_end, 16)
                     plan_lines.append(lines(fm.LinePrimitiveLineType.LineStrip,
-                                            [point(*q) for q in _eval(plan, ts)],
+                                            [point(*q) for q in plan.sample(ts)[0]],
                                             (0.2, 0.2, 0.2, 0.6), 0.015))
             entities.append(fm.SceneEntity(timestamp=stamp, frame_id="world", id="links",
                                            frame_locked=False, lines=[lines(
@@ -180,19 +182,11 @@ def export_mcap(run_dir: Path, path: Path) -> int:
 
 
 def _plan_at(plans: list, t: float):
+    """The newest plan that has begun by t (plans sorted by start)."""
     best = None
     for plan in plans:
-        if plan[0][0] <= t:
+        if plan.t_start <= t:
             best = plan
         else:
             break
     return best
-
-
-def _eval(plan, ts: np.ndarray) -> np.ndarray:
-    breaks, coefs = plan[0], plan[1]
-    ts = np.minimum(ts, breaks[-1])
-    j = np.clip(np.searchsorted(breaks, ts, side="right") - 1, 0, len(coefs) - 1)
-    tau = (ts - breaks[j])[:, None]
-    c = coefs[j]
-    return c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3]))

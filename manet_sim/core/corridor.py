@@ -210,16 +210,15 @@ class _Rows:
         self.sides: list[int] = []
 
     def add(self, rows_x: np.ndarray, rhs: np.ndarray, extra: dict | None = None,
-            drop_facts: bool = True, first: bool = False, sides: int = 1) -> None:
+            first: bool = False, sides: int = 1) -> None:
         """Rows given on the X part (R, 2F); ``extra`` sets other columns
         (column offset after X -> (R,) values)."""
-        if drop_facts:
-            keep = np.any(rows_x != 0.0, axis=1)
-            for values in (extra or {}).values():
-                keep |= values != 0.0
-            if not keep.all():
-                rows_x, rhs = rows_x[keep], rhs[keep]
-                extra = {c: v[keep] for c, v in (extra or {}).items()}
+        keep = np.any(rows_x != 0.0, axis=1)  # rows no unknown moves are facts, not constraints
+        for values in (extra or {}).values():
+            keep |= values != 0.0
+        if not keep.all():
+            rows_x, rhs = rows_x[keep], rhs[keep]
+            extra = {c: v[keep] for c, v in (extra or {}).items()}
         rows = np.zeros((len(rows_x), self.n))
         rows[:, :2 * self.f] = rows_x
         for col, values in (extra or {}).items():

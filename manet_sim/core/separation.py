@@ -43,29 +43,8 @@ class Line:
     split: np.ndarray    # (4,) power coefficients of c(t)
 
 
-def _local(traj: Trajectory, t0: float) -> np.ndarray:
-    """The power coefficients (4, 2) of ``traj`` on the piece starting at t0,
-    in time since t0 (rest before the start and after the end)."""
-    if t0 >= traj.t_end:
-        c = np.zeros((4, 2))
-        c[0] = traj.end_state()[0]
-        return c
-    if t0 < traj.t_start:
-        c = np.zeros((4, 2))
-        c[0] = traj.coefs[0, 0]
-        return c
-    i = int(np.searchsorted(traj.breaks, t0, side="right")) - 1
-    seg_start = float(traj.breaks[i])
-    d = t0 - seg_start
-    c = traj.coefs[i]
-    return np.stack([c[0] + d * (c[1] + d * (c[2] + d * c[3])),
-                     c[1] + d * (2 * c[2] + 3 * d * c[3]),
-                     c[2] + 3 * d * c[3],
-                     c[3]])
-
-
 def locals_at(traj: Trajectory, ts: np.ndarray) -> np.ndarray:
-    """``_local`` at every time in ``ts``: (P, 4, 2) power
+    """The power coefficients (4, 2) of ``traj`` on the piece starting at each time in ``ts``: (P, 4, 2) power
     coefficients of ``traj`` in time since each t (rest outside it)."""
     ts = np.asarray(ts, float)
     out = np.zeros((len(ts), 4, 2))
@@ -138,7 +117,8 @@ def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
     stack = [(0.5 * (t0 + t1), t1, 1), (t0, 0.5 * (t0 + t1), 1)]
     while stack:
         u0, u1, depth = stack.pop()
-        rel = _local(a, u0) - _local(b, u0)
+        la, lb = locals_at(a, np.array([u0]))[0], locals_at(b, np.array([u0]))[0]
+        rel = la - lb
         z = closest_to_origin(bernstein(rel, 0.0, u1 - u0))
         dist = float(np.hypot(z[0], z[1]))
         if dist < need:
@@ -148,7 +128,7 @@ def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
             stack += [(mid, u1, depth + 1), (u0, mid, depth + 1)]
             continue
         n = z / dist
-        both = _local(a, u0) + _local(b, u0)
+        both = la + lb
         split = (both[:, 0] * n[0] + both[:, 1] * n[1]) * 0.5
         split[0] += 0.5 * (r_b - r_a)
         out.append(Line(u0, u1, n, split))
