@@ -5,8 +5,9 @@ generated layouts under radio faults and robot failures.
                                 [--markdown FILE] [--only FAMILY[/N]]
 
 Each case is a generated layout (``robots: {generate: FAMILY, count: N}``,
-spacing 1.5 m, radii 0.15 m, robot 1 leading) run under `adaptive` with
-each fault below as overrides on one base scenario:
+spacing 1.5 m, radii 0.15 m, robot 1 leading; random swaps of 6 and 12
+robots with layout seeds 0-6) run under `adaptive` with each fault below as
+overrides on one base scenario:
 
 - none; uniform delays of 1-20 ms; exponential jitter of mean 20 ms;
   Bernoulli loss of 10 % and 20 %; bursty loss (p_bad 0.05, p_good 0.25);
@@ -68,7 +69,7 @@ class Case:
 
 CASES = (
     [Case("circle-swap", n) for n in (4, 8, 16, 24, 32)]
-    + [Case("random-swap", n, s) for n in (6, 12) for s in (0, 1)]
+    + [Case("random-swap", n, s) for n in (6, 12) for s in range(7)]
     + [Case("crossing-columns", 8), Case("grid-flip", 9), Case("head-on", 8)]
 )
 
