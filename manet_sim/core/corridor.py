@@ -170,17 +170,15 @@ def _structure(knots: int, h: float) -> _Structure:
                       _polygon_x(edges[moved, :nfree]))
 
 
-def _line_pieces(pb: Problem, h: float, lines) -> tuple:
-    """Every (line, plan segment) overlap: line index, segment, offset in the
-    segment, duration; and the lines that reach past the horizon."""
-    lo = np.array([max(ln.t0, pb.t0) for ln in lines])
-    hi = np.array([ln.t1 for ln in lines])
+def _line_pieces(pb: Problem, h: float, t0s: np.ndarray, t1s: np.ndarray) -> tuple:
+    """Every (line, plan segment) overlap of lines on [t0s, t1s): line
+    index, segment, offset in the segment, duration."""
     s0 = pb.t0 + np.arange(pb.knots) * h
-    s1 = pb.t0 + (np.arange(pb.knots) + 1) * h
-    a = np.maximum(s0[None, :], lo[:, None])
-    b = np.minimum(s1[None, :], np.minimum(hi, pb.t0 + pb.horizon)[:, None])
+    a = np.maximum(s0[None, :], np.maximum(t0s, pb.t0)[:, None])
+    b = np.minimum(s0[None, :] + h, np.minimum(t1s, pb.t0 + pb.horizon)[:, None])
     li, j = np.nonzero(b > a + 1e-12)
-    return li, j, a[li, j] - s0[j], b[li, j] - a[li, j]
+    a = a[li, j]
+    return li, j, a - s0[j], b[li, j] - a
 
 
 def _segments(pb: Problem, h: float, times: np.ndarray) -> tuple:
@@ -263,36 +261,40 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
     lines = [ln for family in pb.lines for ln in family if ln.t1 > max(ln.t0, pb.t0)]
     if not lines:
         return
+    count = len(lines)
+    t0s = np.fromiter((ln.t0 for ln in lines), float, count)
+    t1s = np.fromiter((ln.t1 for ln in lines), float, count)
     normal = np.array([ln.normal for ln in lines])
     split = np.array([ln.split for ln in lines])
-    t0s = np.array([ln.t0 for ln in lines])
-    li, j, d, dt = _line_pieces(pb, st.h, lines)
+    li, j, d, dt = _line_pieces(pb, st.h, t0s, t1s)
     if len(li):
-        bz = piece_maps(d, dt)
+        # one batch of maps: the plan's pieces, then the same pieces of c(t)
+        # (in time since each line's start)
+        maps = piece_maps(np.concatenate([d, pb.t0 + j * st.h + d - t0s[li]]),
+                          np.concatenate([dt, dt]))
+        bz, bc = maps[:len(li)], maps[len(li):]
         w = np.einsum("pab,pbf->paf", bz, st.free[j])    # (P, 4, F)
         o = np.einsum("pab,pbd->pad", bz, q0[j])         # (P, 4, 2)
-        c = np.einsum("pab,pb->pa", piece_maps(pb.t0 + j * st.h + d - t0s[li], dt), split[li])
+        c = np.einsum("pab,pb->pa", bc, split[li])
         n = normal[li]
-        x = np.concatenate([-n[:, None, 0, None] * w, -n[:, None, 1, None] * w], axis=2)
-        bound = c + pb.radius + pb.margin
-        rhs = -(bound - (o[..., 0] * n[:, None, 0] + o[..., 1] * n[:, None, 1]))
+        nx, ny = n[:, None, 0, None], n[:, None, 1, None]
+        x = np.concatenate([-nx * w, -ny * w], axis=2)
+        rhs = o[..., 0] * n[:, None, 0] + o[..., 1] * n[:, None, 1] - (c + pb.radius + pb.margin)
         rows.add(x.reshape(-1, 2 * st.nfree), rhs.reshape(-1), first=True)
     t_end = pb.t0 + pb.horizon
-    past = [i for i, ln in enumerate(lines) if ln.t1 > t_end]
-    if past:  # at rest at the end point from t_end on
+    past = np.flatnonzero(t1s > t_end)
+    if len(past):  # at rest at the end point from t_end on
+        c = split[past, 0].copy()
+        finite = np.isfinite(t1s[past])
+        if finite.any():
+            k = past[finite]
+            a = np.maximum(np.maximum(t0s[k], pb.t0), t_end)
+            c[finite] = np.einsum("pab,pb->pa", piece_maps(a - t0s[k], t1s[k] - a),
+                                  split[k]).max(axis=1)
         x = np.zeros((len(past), 2 * st.nfree))
-        rhs = np.zeros(len(past))
-        for k, i in enumerate(past):
-            ln = lines[i]
-            a = max(ln.t0, pb.t0, t_end)
-            if ln.t1 == np.inf:
-                c = ln.split[0]
-            else:
-                c = mul(piece_map(a - ln.t0, ln.t1 - a), ln.split).max()
-            x[k, st.nfree - 1] = -ln.normal[0]
-            x[k, 2 * st.nfree - 1] = -ln.normal[1]
-            rhs[k] = -(c + pb.radius + pb.margin)
-        rows.add(x, rhs, first=True)
+        x[:, st.nfree - 1] = -normal[past, 0]
+        x[:, 2 * st.nfree - 1] = -normal[past, 1]
+        rows.add(x, -(c + pb.radius + pb.margin), first=True)
 
 
 def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: tuple,
