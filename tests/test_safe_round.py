@@ -169,3 +169,18 @@ def test_rows_added_as_they_are_broken_reach_the_optimum_of_all_rows(monkeypatch
             assert abs(v1 - v2) <= 1e-7 * max(1.0, abs(v2))
             assert np.abs(z1 - z2).max() <= 1e-6
             assert s[4].sum() < len(s[3])  # the first working set was a part
+
+
+def test_a_robot_keeps_more_room_inside_the_reach_of_a_moving_robot_than_a_resting_one():
+    # the goal lies far beyond reach: the plan presses on the range polygon
+    def farthest(near):
+        pb = Problem(0.0, np.array([0.5, 0.0]), np.zeros(2), np.zeros(2), np.array([9.0, 0.0]),
+                     2.0, 8, 1.0, 1.0, R, leash=1.1, near=((near, 1.0),))
+        sol = solve(pb)
+        assert sol.ok
+        t = np.linspace(0.0, 6.0, 601)
+        return float(np.hypot(*(sol.trajectory.sample(t)[0] - near.sample(t)[0]).T).max())
+    resting_gap = farthest(resting([0.0, 0.0], 0.0))
+    moving_gap = farthest(direct_trajectory([0.0, 0.0], [0.3, 0.0], 1.0, 1.0, 0.0))
+    assert 1.0 - 0.02 - 0.03 <= resting_gap <= 1.0 - 0.02 + 1e-6
+    assert moving_gap <= 1.0 - 0.1 + 1e-6 < resting_gap

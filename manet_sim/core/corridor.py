@@ -45,6 +45,7 @@ ROW_TOLERANCE = 1e-5  # m (or m/s, m/s^2): what a solution may miss a row by; DA
 SOFT_WEIGHT = 1e4   # on the squared range slack of the relaxed form
 LAZY_PASSES = 8     # rounds of adding broken rows before DAQP gets them all at once
 FEW_BROKEN = 96    # rows: up to this many broken rows are all added at once
+MOVING = 0.05       # m/s: a robot stayed near moves if its plan is ever faster than this
 LAZY_SLACK = 1e-9   # m: how far a row left out may be missed before it is added
 _NORMALS = polygon_normals(SIDES)
 _INNER = float(np.cos(np.pi / SIDES))
@@ -79,7 +80,8 @@ class Problem:
     near: tuple = ()           # ((Trajectory, reach m), ...): stay within reach of these
     soft_near: bool = False
     margin: float = 1e-3       # m, kept from every separating line
-    range_margin: float = 0.02  # m, taken off the radio reach
+    range_margin: float = 0.1  # m, taken off the radio reach while the robot stayed near moves
+    range_margin_rest: float = 0.02  # m, ... and while it rests (docs/model.md)
     progress: float = 0.5
     smooth: float = 0.01
     bias: np.ndarray = field(default_factory=lambda: np.zeros(2))
@@ -297,6 +299,14 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         rows.add(x, -(c + pb.radius + pb.margin), first=True)
 
 
+def _moves(traj: Trajectory, t0: float) -> bool:
+    """Does ``traj`` still move after t0 (faster than MOVING)?"""
+    if traj.t_end <= t0:
+        return False
+    v = traj.sample(np.linspace(max(t0, traj.t_start), traj.t_end, 9))[1]
+    return bool(np.hypot(v[:, 0], v[:, 1]).max() > MOVING)
+
+
 def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: tuple,
                soft: bool) -> None:
     """The plan within radio reach of each robot it must stay near (an
@@ -305,7 +315,8 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     t_end = pb.t0 + pb.horizon
     f = st.nfree
     for traj, reach in near:
-        bound = max(reach - pb.range_margin, 0.0) * _INNER
+        margin = pb.range_margin if _moves(traj, pb.t0) else pb.range_margin_rest
+        bound = max(reach - margin, 0.0) * _INNER
         e = _towards(np.asarray(pb.goal, float) - traj.end_state()[0])
         j, d, dt, start = _segments(pb, st.h, traj.breaks)
         bz = piece_maps(d, dt)
