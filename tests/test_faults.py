@@ -95,3 +95,15 @@ def test_plan_copies_must_fit_in_the_wait():
            "robots": [{"id": 1, "start": [0, 0], "goal": [1, 0]}]}
     with pytest.raises(ScenarioError, match="planner.copy_gap: expected the last copy"):
         load_scenario(doc)
+
+
+def test_the_16_robot_column_keeps_its_links_when_plans_come_late():
+    # With 1-20 ms delays a robot sometimes decides before its access robot's
+    # newer plan arrives. This seed once left robot 6 just beyond Rbar of
+    # robot 8 and cut nine robots off for 2.5 s (7.8 % comm failure), when
+    # the planner kept only 2 cm inside the reach of a moving robot.
+    base = load_scenario(ROOT / "scenarios" / "paper-16-robots.yaml")
+    delayed = dataclasses.replace(base.radio, delay=UniformDelay(low=0.001, high=0.02))
+    s = simulate(dataclasses.replace(base, seed=3390022321504705470, radio=delayed)).summary
+    assert s["feasible"] and s["collisions"] == 0
+    assert s["comm_failure_pct"] == 0.0
