@@ -26,7 +26,10 @@ the radius sum of that pair, deadlocked robots (no arrival by t_max, failed
 robots excepted), makespan (travel time of the robots that did not fail)
 over direct, the comm failure share, failed planning rounds and wall time.
 Prints one table per family (rows: N and fault, over seeds), a summary per
-family and the totals, then every run that collided or deadlocked. The exit
+family and the totals, then every run that collided or deadlocked; a
+deadlock line says so when the layout's goals are not connected within the
+radio reach a plan uses near a resting robot, where `adaptive` can finish
+only inside the arrival tolerance. The exit
 status is 0 whatever was measured (2 for bad options).
 
 ``--quick`` runs N <= 8 and two faults (none, 10 % loss) as a smoke test;
@@ -47,6 +50,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import manet_sim  # before numpy: one BLAS thread
+import numpy as np
+from scipy.sparse.csgraph import connected_components
+
+from manet_sim.core.corridor import Problem
 from manet_sim.scenario.model import PROFILES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,6 +131,10 @@ def run(doc: dict) -> dict:
     except Exception as exc:  # noqa: BLE001 - reported with the run, the suite goes on
         return {"error": f"{type(exc).__name__}: {exc}", "wall_s": time.perf_counter() - started}
     radius = {r.id: r.params.radius for r in sc.robots}
+    goals = np.array([r.goal for r in sc.robots], float)
+    reach = np.array([r.params.comm_range for r in sc.robots], float)
+    gap = np.hypot(*(goals[:, None] - goals[None]).transpose(2, 0, 1))
+    linked = gap <= np.minimum(reach[:, None], reach[None]) - Problem.range_margin_rest
     pair = s["min_distance_pair"]
     failed = set(s["robots_failed"])
     return {
@@ -132,6 +143,9 @@ def run(doc: dict) -> dict:
         "collision_pairs": s["collision_pairs"],
         "clearance": (s["min_distance_m"] - radius[pair[0]] - radius[pair[1]]
                       if pair else None),
+        # can `adaptive` finish at all? the goals must be connected within
+        # the reach a plan uses when the robot it stays near rests
+        "goals_linked": bool(connected_components(linked, directed=False)[0] == 1),
         "stuck": [r["id"] for r in s["robots"]
                   if r["arrival_s"] is None and r["id"] not in failed],
         "makespan": s["travel_time_survivors_s"],
@@ -333,8 +347,11 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
             bad.append(f"{'BRAKE COL.' if fault == BRAKE else 'COLLISION '} {where}: {r['collisions']} pair(s) {r['collision_pairs']}, "
                        f"least distance - (Ri+Rj) {r['clearance']:.3f} m")
         if r["stuck"]:
+            apart = ("" if r["goals_linked"] else
+                     f"; the goals are not connected within Rbar - "
+                     f"{Problem.range_margin_rest * 100:g} cm, the reach a plan uses at rest")
             bad.append(f"DEADLOCK   {where}: robots {r['stuck']} not arrived by t_max "
-                       f"{jobs[(c, fault)]['time']['t_max']:g} s")
+                       f"{jobs[(c, fault)]['time']['t_max']:g} s{apart}")
     print("\nruns that collided, deadlocked or failed:" if bad
           else "\nno run collided or deadlocked")
     for line in bad:
