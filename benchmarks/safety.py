@@ -50,10 +50,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import manet_sim  # before numpy: one BLAS thread
-import numpy as np
-from scipy.sparse.csgraph import connected_components
-
 from manet_sim.core.corridor import Problem
+from manet_sim.scenario.layouts import connected
 from manet_sim.scenario.model import PROFILES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,10 +129,6 @@ def run(doc: dict) -> dict:
     except Exception as exc:  # noqa: BLE001 - reported with the run, the suite goes on
         return {"error": f"{type(exc).__name__}: {exc}", "wall_s": time.perf_counter() - started}
     radius = {r.id: r.params.radius for r in sc.robots}
-    goals = np.array([r.goal for r in sc.robots], float)
-    reach = np.array([r.params.comm_range for r in sc.robots], float)
-    gap = np.hypot(*(goals[:, None] - goals[None]).transpose(2, 0, 1))
-    linked = gap <= np.minimum(reach[:, None], reach[None]) - Problem.range_margin_rest
     pair = s["min_distance_pair"]
     failed = set(s["robots_failed"])
     return {
@@ -145,7 +139,9 @@ def run(doc: dict) -> dict:
                       if pair else None),
         # can `adaptive` finish at all? the goals must be connected within
         # the reach a plan uses when the robot it stays near rests
-        "goals_linked": bool(connected_components(linked, directed=False)[0] == 1),
+        "goals_linked": bool(connected(
+            [r.goal for r in sc.robots],
+            min(r.params.comm_range for r in sc.robots) - Problem.range_margin_rest)),
         "stuck": [r["id"] for r in s["robots"]
                   if r["arrival_s"] is None and r["id"] not in failed],
         "makespan": s["travel_time_survivors_s"],

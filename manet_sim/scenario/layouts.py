@@ -133,7 +133,7 @@ def _random_swap(n: int, spacing: float, length: float, seed: int) -> tuple[Posi
         return [start], [(start[0] + spacing, start[1])]
     for _ in range(RANDOM_DRAWS):
         starts = _scatter(rng, n, side, spacing, None)
-        if _connected(starts, reach):
+        if connected(starts, reach):
             break
     else:
         starts = _scatter(rng, n, side, spacing, reach if spacing < reach else None)
@@ -181,7 +181,8 @@ def _fits(cells, cell: float, near: int, x: float, y: float, spacing: float,
     return linked
 
 
-def _connected(points: Positions, reach: float) -> bool:
+def connected(points: Positions, reach: float) -> bool:
+    """Is the unit-disk graph of ``points`` at ``reach`` connected?"""
     n = len(points)
     pairs = cKDTree(points).query_pairs(reach, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
