@@ -139,6 +139,32 @@ def test_lines_from_a_later_moment_are_the_tail_of_the_lines_bit_for_bit():
             assert np.array_equal(x.normal, y.normal) and np.array_equal(x.split, y.split)
 
 
+def test_lines_worked_out_in_one_batch_have_the_bits_of_lines_worked_out_alone():
+    # a robot works out its lines against all its neighbours at once
+    # (separation.prefetch); its neighbour may work out the same pair alone,
+    # and the two must agree bit for bit
+    from manet_sim.core.separation import _lines, _lines_many
+    rng = np.random.default_rng(5)
+    trajs = [direct_trajectory(rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2), 1.0, 1.0,
+                               t0=float(rng.uniform(0, 2))) for _ in range(12)]
+    trajs += [resting([0.0, 0.0], 0.5), resting([0.2, 0.0], 0.0)]  # these two overlap
+    a, b = crossing_pair()
+    requests = [(a, b, R, R, 0.0, 1e-3, -np.inf), (a, b, R, 0.2, 0.0, 1e-3, 2.6),
+                (trajs[-2], trajs[-1], R, R, 0.5, 1e-3, 1.0)]
+    requests += [(trajs[i], trajs[j], R, 0.1, max(trajs[i].t_start, trajs[j].t_start), 1e-3,
+                  float(rng.uniform(0, 3))) for i, j in rng.integers(0, 12, (20, 2)) if i != j]
+    together = _lines_many(requests)
+    alone = [_lines(*rq) for rq in requests]
+    assert together[2] is None and alone[2] is None  # the overlapping pair: no line
+    assert sum(found is not None for found in alone) > 10
+    for x, y in zip(together, alone):
+        assert (x is None) == (y is None)
+        if x is not None:
+            assert [(ln.t0, ln.t1) for ln in x] == [(ln.t0, ln.t1) for ln in y]
+            assert all(np.array_equal(p.normal, q.normal) and np.array_equal(p.split, q.split)
+                       for p, q in zip(x, y))
+
+
 def test_rows_added_as_they_are_broken_reach_the_optimum_of_all_rows(monkeypatch):
     from manet_sim.core import corridor
     seen = []

@@ -28,7 +28,19 @@ class IdentityMemo:
         if hit is not None and hit[0] == objects:
             return hit[1]
         answer = compute()
+        self._put(full, objects, answer)
+        return answer
+
+    def known(self, objects: tuple, key: tuple) -> bool:
+        hit = self._entries.get((*map(id, objects), *key))
+        return hit is not None and hit[0] == objects
+
+    def put(self, objects: tuple, key: tuple, answer: Any) -> None:
+        """Remember ``answer`` as ``get`` would have (for answers computed
+        several at once)."""
+        self._put((*map(id, objects), *key), objects, answer)
+
+    def _put(self, full: tuple, objects: tuple, answer: Any) -> None:
         if len(self._entries) >= self.size:
             del self._entries[next(iter(self._entries))]
         self._entries[full] = (objects, answer)
-        return answer

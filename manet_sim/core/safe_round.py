@@ -31,7 +31,7 @@ import numpy as np
 
 from .corridor import Problem, Solution, solve, solve_each
 from .memo import IdentityMemo
-from .separation import canonical
+from .separation import canonical, canonical_request, prefetch
 from .trajectory import Trajectory, resting
 
 Status = Literal["ok", "relaxed", "kept", "blocked"]
@@ -126,39 +126,42 @@ def decide(inp: RoundInputs) -> RoundDecision:
     own = inp.committed
     p0, v0, a0 = own.state(t0)
     families, avoided, frozen, blocked, unseparable = [], [], [], [], []
-    blocking_ahead = []
+    blocking_ahead = []  # the trajectories kept clear of (_aim looks where they are at t0)
+    clear_of = []  # (neighbour, the trajectory to keep clear of, the list it counts in)
     for nb in inp.neighbours:
         reach = inp.radius + nb.radius
-        def keep_clear(other: Trajectory, kind: list) -> None:
-            # both robots start the lines at the later of the two plans' starts,
-            # so that they cut time the same way whatever their clocks
-            found = canonical(inp.me, nb.index, own, other, inp.radius, nb.radius,
-                              max(own.t_start, other.t_start), THRESHOLD, needed_from=t0)
-            if found is None:
-                unseparable.append(nb.index)
-                return
-            families.append(tuple(found))
-            kind.append(nb.index)
-            blocking_ahead.append(other.state(t0)[0])
-
         if nb.previous is not None:
             if _could_meet(p0, cfg.leash, nb.previous, t0, reach):
-                keep_clear(nb.previous, avoided)
+                clear_of.append((nb, nb.previous, avoided))
             continue
         if not nb.expected:
             continue  # out of radio range: the leash keeps it out of reach (docs/safety.md)
         silent = (inp.round - 1 - nb.latest_round) if nb.latest_round is not None else None
         if nb.latest is not None and silent is not None and silent >= cfg.frozen_after:
-            keep_clear(nb.latest, frozen)
+            clear_of.append((nb, nb.latest, frozen))
             continue
         if nb.latest is None and nb.sensed is not None and np.hypot(*nb.sensed[1]) == 0.0:
-            keep_clear(resting(nb.sensed[0], t0), frozen)  # never heard, standing: an obstacle
+            # never heard, standing: an obstacle
+            clear_of.append((nb, resting(nb.sensed[0], t0), frozen))
             continue
         if nb.latest is not None and nb.sensed is None and not _could_meet(
                 p0, cfg.leash + nb.max_speed * cfg.round_period * (silent + 1), nb.latest, t0,
                 reach):
             continue  # wherever it went since its last plan, it cannot reach this one
         blocked.append(nb.index)
+    # both robots start the lines at the later of the two plans' starts, so
+    # that they cut time the same way whatever their clocks
+    asks = [(inp.me, nb.index, own, other, inp.radius, nb.radius,
+             max(own.t_start, other.t_start), THRESHOLD, t0) for nb, other, _ in clear_of]
+    prefetch([canonical_request(*ask) for ask in asks])
+    for (nb, other, kind), ask in zip(clear_of, asks):
+        found = canonical(*ask)
+        if found is None:
+            unseparable.append(nb.index)
+            continue
+        families.append(tuple(found))
+        kind.append(nb.index)
+        blocking_ahead.append(other)
     if blocked or unseparable:
         return RoundDecision("blocked", own, avoided=tuple(avoided), frozen=tuple(frozen),
                              blocked_by=tuple(blocked), unseparable=tuple(unseparable))
@@ -194,7 +197,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
                          solves=solves, rows=rows)
 
 
-def _aim(inp: RoundInputs, p0: np.ndarray, t0: float, ahead: list) -> tuple[np.ndarray, np.ndarray]:
+def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
+         ahead: list[Trajectory]) -> tuple[np.ndarray, np.ndarray]:
     """Where the cost aims, and the right-hand pull.
 
     The aim is the goal, or a point at most ``carrot`` along the way to it
@@ -210,6 +214,14 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float, ahead: list) -> tuple[np.n
       robots meeting head-on both step aside the same way.
     """
     cfg = inp.config
+    where: dict[int, np.ndarray] = {}
+
+    def at_t0(traj: Trajectory) -> np.ndarray:
+        found = where.get(id(traj))
+        if found is None:
+            found = where[id(traj)] = traj.state(t0)[0]
+        return found
+
     goal = np.asarray(inp.goal, float)
     gap = goal - p0
     dist = float(np.hypot(*gap))
@@ -222,15 +234,14 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float, ahead: list) -> tuple[np.n
         traj = nb.previous
         if traj is None or not nb.before_me:
             continue
-        q = traj.state(t0)[0]
-        rel = q - p0
+        rel = at_t0(traj) - p0
         d = float(np.hypot(*rel))
         ahead_of_me = float(rel[0] * head[0] + rel[1] * head[1])
         if d - inp.radius - nb.radius < cfg.yield_gap and ahead_of_me > -0.2 * d:
             carrot = min(carrot, 0.2)
     if cfg.right_hand > 0:
-        for q in ahead:  # only a neighbour between the robot and its goal is in the way
-            rel = np.asarray(q) - p0
+        for traj in ahead:  # only a neighbour between the robot and its goal is in the way
+            rel = at_t0(traj) - p0
             d = float(np.hypot(*rel))
             ahead_of_me = float(rel[0] * head[0] + rel[1] * head[1])
             if 1e-9 < d < min(1.5, dist) and ahead_of_me > 0.5 * d:

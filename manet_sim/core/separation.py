@@ -22,7 +22,7 @@ one order (``canonical``), and the arithmetic avoids BLAS (``core.bezier``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,8 +33,7 @@ from .trajectory import Trajectory
 MAX_SPLITS = 5  # halvings of an interval whose hull comes too close
 
 
-@dataclass(frozen=True)
-class Line:
+class Line(NamedTuple):
     """Robot a's side on [t0, t1): n . x(t) >= c(t) + r_a, with c given by its
     power coefficients in t - t0 (t1 may be inf: then c is constant)."""
 
@@ -47,21 +46,43 @@ class Line:
 def locals_at(traj: Trajectory, ts: np.ndarray) -> np.ndarray:
     """The power coefficients (4, 2) of ``traj`` on the piece starting at each time in ``ts``: (P, 4, 2) power
     coefficients of ``traj`` in time since each t (rest outside it)."""
-    ts = np.asarray(ts, float)
+    return _locals_many([traj], [np.asarray(ts, float)])
+
+
+def _locals_many(trajs: list[Trajectory], ts_list: list[np.ndarray]) -> np.ndarray:
+    """``locals_at`` of each trajectory at its own times, stacked in order:
+    the same arithmetic per point, so the same bits, with the array work
+    done once for all."""
+    d_parts, c_parts = [], []
+    for traj, ts in zip(trajs, ts_list):
+        i = np.minimum(np.maximum(np.searchsorted(traj.breaks, ts, side="right") - 1, 0),
+                       len(traj.coefs) - 1)
+        d_parts.append(ts - traj.breaks[i])
+        c_parts.append(traj.coefs[i])
+    if len(trajs) == 1:
+        ts, d, c = ts_list[0], d_parts[0][:, None], c_parts[0]
+        t_start, t_end = trajs[0].t_start, trajs[0].t_end
+    else:
+        ts, d, c = np.concatenate(ts_list), np.concatenate(d_parts)[:, None], np.concatenate(c_parts)
+        counts = [len(x) for x in ts_list]
+        t_start = np.repeat([tr.t_start for tr in trajs], counts)
+        t_end = np.repeat([tr.t_end for tr in trajs], counts)
     out = np.zeros((len(ts), 4, 2))
-    i = np.minimum(np.maximum(np.searchsorted(traj.breaks, ts, side="right") - 1, 0),
-                   len(traj.coefs) - 1)
-    d = (ts - traj.breaks[i])[:, None]
-    c = traj.coefs[i]
     out[:, 0] = c[:, 0] + d * (c[:, 1] + d * (c[:, 2] + d * c[:, 3]))
     out[:, 1] = c[:, 1] + d * (2 * c[:, 2] + 3 * d * c[:, 3])
     out[:, 2] = c[:, 2] + 3 * d * c[:, 3]
     out[:, 3] = c[:, 3]
-    before, after = ts < traj.t_start, ts >= traj.t_end
+    before, after = ts < t_start, ts >= t_end
     out[before | after] = 0.0
-    out[before, 0] = traj.coefs[0, 0]
+    if len(trajs) == 1:
+        out[before, 0] = trajs[0].coefs[0, 0]
+        if after.any():
+            out[after, 0] = trajs[0].end_position
+        return out
+    if before.any():
+        out[before, 0] = np.repeat([tr.coefs[0, 0] for tr in trajs], counts, axis=0)[before]
     if after.any():
-        out[after, 0] = traj.end_position
+        out[after, 0] = np.repeat([tr.end_position for tr in trajs], counts, axis=0)[after]
     return out
 
 
@@ -94,6 +115,24 @@ def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
                      lambda: _lines(a, b, r_a, r_b, start, threshold, needed_from))
 
 
+def prefetch(requests: list[tuple]) -> None:
+    """Work out at once the lines of every request (the arguments of
+    ``lines``) not yet remembered, and remember them: a robot asks for the
+    lines against all its neighbours in one round, and one batch of array
+    work costs about what one pair does. The answers are those ``lines``
+    gives, bit for bit."""
+    todo, seen = [], set()
+    for rq in requests:
+        a, b, *key = rq
+        full = (id(a), id(b), *key)
+        if full not in seen and not _MEMO.known((a, b), tuple(key)):
+            seen.add(full)
+            todo.append(rq)
+    if len(todo) > 1:
+        for rq, found in zip(todo, _lines_many(todo)):
+            _MEMO.put(rq[:2], tuple(rq[2:]), found)
+
+
 def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
            threshold: float, needed_from: float = -np.inf) -> list[Line] | None:
     """Robot a's lines against robot b from ``start`` on, or None when on
@@ -105,28 +144,61 @@ def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
     Every interval of the grid is first taken whole, all at once; only one
     whose hull comes too close is halved, on its own. The arithmetic does not
     depend on ``needed_from``, so both robots of a pair get the same bits."""
-    need = r_a + r_b + threshold
-    ts = np.array(grid(a, b, start))
+    return _lines_many([(a, b, r_a, r_b, start, threshold, needed_from)])[0]
+
+
+def _lines_many(requests: list[tuple]) -> list[list[Line] | None]:
+    """``_lines`` of each request (its arguments), with the array work of all
+    of them done at once: each number comes from the same operations on the
+    same operands as alone (elementwise, and einsum sums in a fixed order),
+    so the lines do not depend on what else is in the batch."""
+    grids = [np.array(grid(a, b, start)) for a, b, _, _, start, _, _ in requests]
+    counts = [len(ts) for ts in grids]
+    la = _locals_many([rq[0] for rq in requests], grids)
+    lb = _locals_many([rq[1] for rq in requests], grids)
+    ts = np.concatenate(grids) if len(grids) > 1 else grids[0]
+    last = np.cumsum(counts) - 1  # each request's last point: at rest from then on
     ends = np.append(ts[1:], np.inf)
-    la, lb = locals_at(a, ts), locals_at(b, ts)
+    ends[last] = np.inf
+    whole = np.ones(len(ts), bool)
+    whole[last] = False
     rel = la - lb
-    pts = np.einsum("pab,pbd->pad", piece_maps(np.zeros(len(ts) - 1), ends[:-1] - ts[:-1]),
-                    rel[:-1])
-    z = np.vstack([closest_many(pts), rel[-1:, 0]])  # the last interval: at rest from then on
+    pts = np.einsum("pab,pbd->pad", piece_maps(np.zeros(len(ts) - len(grids)),
+                                               ends[whole] - ts[whole]), rel[whole])
+    z = np.empty((len(ts), 2))
+    z[whole] = closest_many(pts)
+    z[last] = rel[last, 0]
     dist = np.hypot(z[:, 0], z[:, 1])
-    if dist[-1] < need:
-        return None
+    need = np.repeat([r_a + r_b + threshold for _, _, r_a, r_b, _, threshold, _ in requests],
+                     counts)
     n = z / np.where(dist >= need, dist, 1.0)[:, None]
     both = la + lb
     split = (both[:, :, 0] * n[:, None, 0] + both[:, :, 1] * n[:, None, 1]) * 0.5
-    split[:, 0] += 0.5 * (r_b - r_a)
-    split[-1, 1:] = 0.0
+    split[:, 0] += np.repeat([0.5 * (r_b - r_a) for _, _, r_a, r_b, _, _, _ in requests], counts)
+    split[last, 1:] = 0.0
+    found: list[list[Line] | None] = []
+    first = 0
+    as_lists = ts.tolist(), ends.tolist(), dist.tolist(), need.tolist()
+    for (a, b, r_a, r_b, _, _, needed_from), stop in zip(requests, last.tolist()):
+        found.append(_assemble(a, b, r_a, r_b, *as_lists, n, split, first, stop, needed_from))
+        first = stop + 1
+    return found
+
+
+def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, first: int, stop: int,
+              needed_from: float) -> list[Line] | None:
+    """One request's lines from the batch's rows first..stop (``ts``,
+    ``ends``, ``dist`` and ``need`` as lists)."""
+    if dist[stop] < need[stop]:
+        return None
     out: list[Line] = []
-    for k in np.flatnonzero(ends > needed_from).tolist():
-        if dist[k] >= need:
-            out.append(Line(float(ts[k]), float(ends[k]), n[k], split[k]))
+    for k in range(first, stop + 1):
+        if ends[k] <= needed_from:
             continue
-        halves = _halved(a, b, r_a, r_b, need, float(ts[k]), float(ends[k]))
+        if dist[k] >= need[k]:
+            out.append(Line(ts[k], ends[k], n[k], split[k]))
+            continue
+        halves = _halved(a, b, r_a, r_b, need[k], ts[k], ends[k])
         if halves is None:
             return None
         out += halves
@@ -166,11 +238,19 @@ def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: fl
     """``lines`` for robot ``me`` against ``other``, always computed with the
     lower index first so that both robots get the same numbers, then turned
     to ``me``'s side."""
-    if me < other:
-        return lines(own, theirs, r_me, r_other, start, threshold, needed_from)
-    found = lines(theirs, own, r_other, r_me, start, threshold, needed_from)
-    if found is None:
-        return None
+    found = lines(*canonical_request(me, other, own, theirs, r_me, r_other, start, threshold,
+                                     needed_from))
+    if me < other or found is None:
+        return found
     # b's side of a's line n . x >= c + r_a is n . x <= c - r_b, that is
     # (-n) . x >= (-c) + r_b: the same form with the normal and split negated
     return [Line(ln.t0, ln.t1, -ln.normal, -ln.split) for ln in found]
+
+
+def canonical_request(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
+                      r_other: float, start: float, threshold: float,
+                      needed_from: float = -np.inf) -> tuple:
+    """The arguments of ``lines`` that ``canonical`` asks for (for ``prefetch``)."""
+    if me < other:
+        return (own, theirs, r_me, r_other, start, threshold, needed_from)
+    return (theirs, own, r_other, r_me, start, threshold, needed_from)
