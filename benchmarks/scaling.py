@@ -2,6 +2,7 @@
 
     python benchmarks/scaling.py [--plan 4,16,64,256] [--route 1024,4096]
                                  [--seconds 20] [--route-seconds 30] [--no-profile]
+                                 [--shipped paper-16-robots,team-32] [--repeats 3]
 
 Planning runs: `adaptive` with the default (`safe`) planner on generated
 crossing-columns layouts (``robots: {generate: crossing-columns, count: N}``,
@@ -13,6 +14,11 @@ median and p99 round time, events scheduled and peak memory.
 Routing runs: the SYNC flood of Algorithms 1-2 alone on moving teams of
 ``--route`` sizes (``routing_scale.py``'s runner), with the same columns
 (no rounds).
+
+Shipped scenarios: each of ``--shipped`` (files in scenarios/) run whole
+with ``manet_sim.simulate`` (the world and its metrics, no files), the
+best wall time of ``--repeats`` runs in one process: simulated seconds per
+wall second, against issue 14's targets (paper-16 20x, team-32 5x).
 
 Then the growth exponent: the slope of log(wall seconds per simulated
 second) against log N, fitted over the planning sizes from 16 up, and a
@@ -75,6 +81,19 @@ def plan_run(n: int, seconds: float, profile: bool = False) -> dict:
     return out
 
 
+def shipped_run(name: str, repeats: int) -> dict:
+    import manet_sim
+    scenario = manet_sim.load_scenario(HERE.parent / "scenarios" / f"{name}.yaml")
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = manet_sim.simulate(scenario)
+        best = min(best, time.perf_counter() - t0)
+    s = result.summary
+    return {"name": name, "wall_s": best, "sim_s": float(s["t_end"]), "feasible": s["feasible"],
+            "collisions": s["collisions"]}
+
+
 def route_run(n: int, seconds: float) -> dict:
     sys.path.insert(0, str(HERE))
     from routing_scale import routing_run
@@ -84,7 +103,7 @@ def route_run(n: int, seconds: float) -> dict:
             "peak_mib": r["peak_mib"]}
 
 
-def in_process(kind: str, n: int, seconds: float, profile: bool) -> dict:
+def in_process(kind: str, n, seconds: float, profile: bool) -> dict:
     cmd = [sys.executable, __file__, "--case", kind, str(n), str(seconds)]
     if profile:
         cmd.append("--profile-case")
@@ -109,12 +128,18 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--route-seconds", type=float, default=30.0)
     ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--shipped", default="paper-16-robots,team-32")
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
     ap.add_argument("--profile-case", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
-        kind, n, seconds = args.case[0], int(args.case[1]), float(args.case[2])
-        r = plan_run(n, seconds, args.profile_case) if kind == "plan" else route_run(n, seconds)
+        kind = args.case[0]
+        if kind == "shipped":
+            r = shipped_run(args.case[1], int(float(args.case[2])))
+        else:
+            n, seconds = int(args.case[1]), float(args.case[2])
+            r = plan_run(n, seconds, args.profile_case) if kind == "plan" else route_run(n, seconds)
         print(json.dumps(r))
         return
     plan = [int(x) for x in args.plan.split(",") if x]
@@ -137,6 +162,16 @@ def main() -> None:
         slope = float(np.polyfit(x, y, 1)[0])
         print(f"\ngrowth exponent of wall s per simulated s in N, N = "
               f"{fit[0][0]}..{fit[-1][0]}: {slope:.2f}")
+    shipped = [x for x in args.shipped.split(",") if x]
+    if shipped:
+        print(f"\nshipped scenarios, whole runs (best of {args.repeats}):\n"
+              f"{'scenario':<18} {'wall s':>7} {'sim s':>6} {'sim/wall':>9} {'feasible':>8} "
+              f"{'coll.':>5}")
+        for name in shipped:
+            r = in_process("shipped", name, args.repeats, False)
+            print(f"{r['name']:<18} {r['wall_s']:>7.2f} {r['sim_s']:>6.2f} "
+                  f"{r['sim_s'] / r['wall_s']:>9.2f} {str(r['feasible']):>8} {r['collisions']:>5}",
+                  flush=True)
     if profile:
         print(f"\nprofile of the N = {profiled} run, top 10 by cumulative time:\n{profile}")
 

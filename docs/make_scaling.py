@@ -3,8 +3,9 @@
     python docs/make_scaling.py [--seconds 10] [--route-seconds 10]
 
 Runs the scaling benchmark (planning at N = 4, 16, 64, 256, routing alone at
-N = 1024 and 4096, the growth exponent and the N = 64 profile) and puts its
-output, with the command and the machine, on the page.
+N = 1024 and 4096, whole runs of the shipped paper-16 and team-32 scenarios,
+the growth exponent and the N = 64 profile) and puts its output, with the
+command and the machine, on the page.
 """
 
 from __future__ import annotations
@@ -37,8 +38,9 @@ def main() -> None:
         "Whole runs as the team grows: `adaptive` with the `safe` planner on generated "
         "crossing-columns layouts, then the routing protocol alone. What each column means "
         "is in [benchmarks/README.md](../benchmarks/README.md#scalingpy). Issue 14's targets: "
-        "a growth exponent of at most 1.2 from 16 to 256 robots, and routing alone at "
-        f"4096 robots at least real time.\n\nMachine: {machine}. Command: `{shown}`.\n\n"
+        "a growth exponent of at most 1.2 from 16 to 256 robots, routing alone at "
+        "4096 robots at least real time, and whole runs of `scenarios/paper-16-robots.yaml` "
+        f"and `scenarios/team-32.yaml` at least 20x and 5x real time.\n\nMachine: {machine}. Command: `{shown}`.\n\n"
         f"```\n{out.rstrip()}\n```\n", encoding="utf-8")
     print(out)
     print(f"wrote {page.relative_to(ROOT)}")

@@ -104,20 +104,29 @@ def _could_meet(own_start: np.ndarray, leash: float, other: Trajectory, t: float
     """Can a plan within ``leash`` of ``own_start`` come within ``reach`` of
     ``other`` from t on, or of any plan the other robot may switch to next
     (which starts on ``other`` one round later and keeps within the leash)?"""
-    p = _SAMPLES.get((other,), (t,), lambda: _samples(other, t))
-    d = np.hypot(p[:, 0] - own_start[0], p[:, 1] - own_start[1]).min()
+    p, centre, spread = _SAMPLES.get((other,), (t,), lambda: _samples(other, t))
     # the sample grid can miss the closest point by at most u * dt; be generous
-    return bool(d <= 2 * leash + reach + 0.5)
+    limit = 2 * leash + reach + 0.5
+    # the samples lie within ``spread`` of ``centre``: most answers need no more
+    off = float(np.hypot(own_start[0] - centre[0], own_start[1] - centre[1]))
+    if off - spread > limit + 1e-6:
+        return False
+    if off + spread < limit - 1e-6:
+        return True
+    d = np.hypot(p[:, 0] - own_start[0], p[:, 1] - own_start[1]).min()
+    return bool(d <= limit)
 
 
 _SAMPLES = IdentityMemo()
 
 
-def _samples(other: Trajectory, t: float) -> np.ndarray:
-    """24 positions of ``other`` from t to its end (``core.memo``: every
-    neighbour of that robot asks for them in a round)."""
+def _samples(other: Trajectory, t: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """24 positions of ``other`` from t to its end, and a disc that holds
+    them (``core.memo``: every neighbour of that robot asks in a round)."""
     ts = np.concatenate([[t], other.breaks[other.breaks > t], [other.t_end]])
-    return other.sample(np.linspace(ts.min(), max(ts.max(), t), 24))[0]
+    p = other.sample(np.linspace(ts.min(), max(ts.max(), t), 24))[0]
+    centre = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    return p, centre, float(np.hypot(p[:, 0] - centre[0], p[:, 1] - centre[1]).max())
 
 
 def decide(inp: RoundInputs) -> RoundDecision:

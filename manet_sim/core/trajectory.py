@@ -87,11 +87,14 @@ class Trajectory:
         return float(self.breaks[i]), float(self.breaks[i + 1]), self.coefs[i]
 
     def _eval(self, i: int, t: float):
-        c = self.coefs[i]
-        tau = t - self.breaks[i]
-        p = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
-        v = c[1] + tau * (2 * c[2] + 3 * tau * c[3])
-        a = 2 * c[2] + 6 * tau * c[3]
+        # on Python floats: the same operations in the same order as on the
+        # arrays (so the same bits), without numpy's cost per tiny array
+        (c0x, c0y), (c1x, c1y), (c2x, c2y), (c3x, c3y) = self.coefs[i].tolist()
+        tau = float(t) - float(self.breaks[i])
+        p = np.array([c0x + tau * (c1x + tau * (c2x + tau * c3x)),
+                      c0y + tau * (c1y + tau * (c2y + tau * c3y))])
+        v = np.array([c1x + tau * (2 * c2x + 3 * tau * c3x), c1y + tau * (2 * c2y + 3 * tau * c3y)])
+        a = np.array([2 * c2x + 6 * tau * c3x, 2 * c2y + 6 * tau * c3y])
         return p, v, a
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
