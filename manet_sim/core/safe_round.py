@@ -67,6 +67,7 @@ class Neighbour:
     expected: bool                # it should have been heard this round (in range or sensed)
     sensed: tuple | None = None   # (position, velocity) if the sensors see it
     before_me: bool = True        # it plans first by Algorithm 3, as far as this robot knows
+    #                               (read only when ``previous`` is known)
     max_speed: float = 1.0
 
 

@@ -394,7 +394,8 @@ class SafeRoundPlanner(TreeView):
                 expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
             neighbours.append(Neighbour(
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
-                (p[j].copy(), v[j].copy()) if j in sensed else None, self._plans_before_me(j),
+                (p[j].copy(), v[j].copy()) if j in sensed else None,
+                previous is None or self._plans_before_me(j),  # read only with a plan
                 other.max_speed))
         near = []
         if access is not None:
