@@ -153,16 +153,17 @@ def test_lines_worked_out_in_one_batch_have_the_bits_of_lines_worked_out_alone()
                 (trajs[-2], trajs[-1], R, R, 0.5, 1e-3, 1.0)]
     requests += [(trajs[i], trajs[j], R, 0.1, max(trajs[i].t_start, trajs[j].t_start), 1e-3,
                   float(rng.uniform(0, 3))) for i, j in rng.integers(0, 12, (20, 2)) if i != j]
-    together = _lines_many(requests)
+    together = _lines_many(requests)  # a's lines, and b's: the same turned over
     alone = [_lines(*rq) for rq in requests]
     assert together[2] is None and alone[2] is None  # the overlapping pair: no line
     assert sum(found is not None for found in alone) > 10
     for x, y in zip(together, alone):
         assert (x is None) == (y is None)
         if x is not None:
-            assert [(ln.t0, ln.t1) for ln in x] == [(ln.t0, ln.t1) for ln in y]
-            assert all(np.array_equal(p.normal, q.normal) and np.array_equal(p.split, q.split)
-                       for p, q in zip(x, y))
+            for side, sign in ((x[0], 1.0), (x[1], -1.0)):
+                assert [(ln.t0, ln.t1) for ln in side] == [(ln.t0, ln.t1) for ln in y]
+                assert all(np.array_equal(p.normal, sign * q.normal)
+                           and np.array_equal(p.split, sign * q.split) for p, q in zip(side, y))
 
 
 def test_rows_added_as_they_are_broken_reach_the_optimum_of_all_rows(monkeypatch):

@@ -111,8 +111,15 @@ def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
     """``_lines``, remembered (``core.memo``): the two robots of a pair ask
     for the same lines from the same two committed trajectories. Callers
     must not change the list returned."""
-    return _MEMO.get((a, b), (r_a, r_b, start, threshold, needed_from),
-                     lambda: _lines(a, b, r_a, r_b, start, threshold, needed_from))
+    found = _sides((a, b, r_a, r_b, start, threshold, needed_from))
+    return None if found is None else found[0]
+
+
+def _sides(request: tuple) -> tuple[list[Line], list[Line]] | None:
+    """The lines of ``request`` (the arguments of ``lines``) for a, and the
+    same lines turned to b's side, remembered."""
+    a, b, *key = request
+    return _MEMO.get((a, b), tuple(key), lambda: _lines_many([request])[0])
 
 
 def prefetch(requests: list[tuple]) -> None:
@@ -129,7 +136,7 @@ def prefetch(requests: list[tuple]) -> None:
             seen.add(full)
             todo.append(rq)
     if len(todo) > 1:
-        for rq, found in zip(todo, _lines_many(todo)):
+        for rq, found in zip(todo, _lines_many(todo)):  # as _sides would remember them
             _MEMO.put(rq[:2], tuple(rq[2:]), found)
 
 
@@ -144,14 +151,16 @@ def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
     Every interval of the grid is first taken whole, all at once; only one
     whose hull comes too close is halved, on its own. The arithmetic does not
     depend on ``needed_from``, so both robots of a pair get the same bits."""
-    return _lines_many([(a, b, r_a, r_b, start, threshold, needed_from)])[0]
+    found = _lines_many([(a, b, r_a, r_b, start, threshold, needed_from)])[0]
+    return None if found is None else found[0]
 
 
-def _lines_many(requests: list[tuple]) -> list[list[Line] | None]:
-    """``_lines`` of each request (its arguments), with the array work of all
-    of them done at once: each number comes from the same operations on the
-    same operands as alone (elementwise, and einsum sums in a fixed order),
-    so the lines do not depend on what else is in the batch."""
+def _lines_many(requests: list[tuple]) -> list[tuple[list[Line], list[Line]] | None]:
+    """``_lines`` of each request (its arguments), and the same lines turned
+    to b's side (``canonical``), with the array work of all of them done at
+    once: each number comes from the same operations on the same operands as
+    alone (elementwise, and einsum sums in a fixed order), so the lines do
+    not depend on what else is in the batch."""
     grids = [np.array(grid(a, b, start)) for a, b, _, _, start, _, _ in requests]
     counts = [len(ts) for ts in grids]
     la = _locals_many([rq[0] for rq in requests], grids)
@@ -176,34 +185,42 @@ def _lines_many(requests: list[tuple]) -> list[list[Line] | None]:
     split = (both[:, :, 0] * n[:, None, 0] + both[:, :, 1] * n[:, None, 1]) * 0.5
     split[:, 0] += np.repeat([0.5 * (r_b - r_a) for _, _, r_a, r_b, _, _, _ in requests], counts)
     split[last, 1:] = 0.0
-    found: list[list[Line] | None] = []
+    found: list[tuple[list[Line], list[Line]] | None] = []
     first = 0
     as_lists = ts.tolist(), ends.tolist(), dist.tolist(), need.tolist()
     for (a, b, r_a, r_b, _, _, needed_from), stop in zip(requests, last.tolist()):
-        found.append(_assemble(a, b, r_a, r_b, *as_lists, n, split, first, stop, needed_from))
+        found.append(_assemble(a, b, r_a, r_b, *as_lists, n, split, -n, -split, first, stop,
+                               needed_from))
         first = stop + 1
     return found
 
 
-def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, first: int, stop: int,
-              needed_from: float) -> list[Line] | None:
+def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, first: int,
+              stop: int, needed_from: float) -> tuple[list[Line], list[Line]] | None:
     """One request's lines from the batch's rows first..stop (``ts``,
-    ``ends``, ``dist`` and ``need`` as lists)."""
+    ``ends``, ``dist`` and ``need`` as lists), for a and for b: b's side
+    of a's line n . x >= c + r_a is n . x <= c - r_b, that is
+    (-n) . x >= (-c) + r_b, the same form with the normal and split negated
+    (``n_b``, ``split_b``)."""
     if dist[stop] < need[stop]:
         return None
     out: list[Line] = []
+    out_b: list[Line] = []
     for k in range(first, stop + 1):
         if ends[k] <= needed_from:
             continue
         if dist[k] >= need[k]:
             out.append(Line(ts[k], ends[k], n[k], split[k]))
+            out_b.append(Line(ts[k], ends[k], n_b[k], split_b[k]))
             continue
         halves = _halved(a, b, r_a, r_b, need[k], ts[k], ends[k])
         if halves is None:
             return None
         out += halves
+        out_b += [Line(ln.t0, ln.t1, -ln.normal, -ln.split) for ln in halves]
     out.sort(key=lambda ln: ln.t0)
-    return out
+    out_b.sort(key=lambda ln: ln.t0)
+    return out, out_b
 
 
 def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
@@ -238,13 +255,11 @@ def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: fl
     """``lines`` for robot ``me`` against ``other``, always computed with the
     lower index first so that both robots get the same numbers, then turned
     to ``me``'s side."""
-    found = lines(*canonical_request(me, other, own, theirs, r_me, r_other, start, threshold,
+    found = _sides(canonical_request(me, other, own, theirs, r_me, r_other, start, threshold,
                                      needed_from))
-    if me < other or found is None:
-        return found
-    # b's side of a's line n . x >= c + r_a is n . x <= c - r_b, that is
-    # (-n) . x >= (-c) + r_b: the same form with the normal and split negated
-    return [Line(ln.t0, ln.t1, -ln.normal, -ln.split) for ln in found]
+    if found is None:
+        return None
+    return found[0] if me < other else found[1]
 
 
 def canonical_request(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
