@@ -571,7 +571,8 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
         if group is None:
             group = groups()  # (_Rows.groups) needed only here: seldom built
         order = broken[np.lexsort((-miss[broken], group[broken]))]
-        _, first = np.unique(group[order], return_index=True)
+        g = group[order]  # sorted: each polygon's rows together, the furthest first
+        first = np.flatnonzero(np.concatenate(([True], g[1:] != g[:-1])))
         work[order[first]] = True
 
 
