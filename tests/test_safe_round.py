@@ -2,6 +2,8 @@
 (core.corridor), the separating lines (core.separation) and one round's
 decision (core.safe_round)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -256,3 +258,28 @@ def test_the_identity_memo_answers_only_for_the_very_same_trajectories():
     assert memo.get((a,), (2.0,), lambda: compute("a2")) == "a2"     # another key
     assert memo.get((a,), (1.0,), lambda: compute("a1")) == "a1"     # the oldest went
     assert calls == ["a", "twin", "a2", "a1"]
+
+
+def test_an_arrived_robot_may_keep_a_link_near_the_edge_of_reach_but_not_past_it():
+    # a robot at its goal, 2.995 m from a resting robot it must stay near
+    # (reach 3 m): the rest margin (2 cm) is more than it can make up at once
+    # (its acceleration is bounded), so it must give up the link; keep_reach
+    # lets it stay, and no plan then takes it closer than 1 mm to the reach
+    from manet_sim.core.corridor import KEEP_EDGE
+    access = resting([0.0, 0.0], 0.0)
+    here = np.array([2.995, 0.0])
+    for goal in (here, here + [0.03, 0.01]):  # at its goal, or within 5 cm of one further out
+        base = Problem(0.0, here, np.zeros(2), np.zeros(2), goal, 2.0, 8, 1.0, 1.0, R,
+                       leash=1.1, near=((access, 3.0),))
+        assert not solve(base).ok
+        kept = solve(dataclasses.replace(base, keep_reach=True))
+        assert kept.ok
+        d = np.hypot(*dense(kept.trajectory, 0.0, 4.0)[0].T)
+        assert d.max() <= 3.0 - KEEP_EDGE + 1e-9
+        if goal is here:  # at its goal it stays there
+            assert np.abs(d - 2.995).max() < 1e-3
+    # near a robot that moves it may not: the 0.1 m margin stands
+    moving = direct_trajectory([0.0, 0.0], [0.2, 0.0], 1.0, 1.0, t0=0.0)
+    pb = Problem(0.0, here, np.zeros(2), np.zeros(2), here, 2.0, 8, 1.0, 1.0, R, leash=1.1,
+                 near=((moving, 3.0),), keep_reach=True)
+    assert not solve(pb).ok

@@ -47,6 +47,8 @@ SOFT_WEIGHT = 1e4   # on the squared range slack of the relaxed form
 LAZY_PASSES = 8     # rounds of adding broken rows before DAQP gets them all at once
 FEW_BROKEN = 96    # rows: up to this many broken rows are all added at once
 MOVING = 0.05       # m/s: a robot stayed near moves if its plan is ever faster than this
+KEEP_EDGE = 1e-3    # m: keep_reach never lets a robot closer than this to the reach
+KEEP_SLACK = 1e-6   # m: ... and grows the polygon this much past where the robot is
 LAZY_SLACK = 1e-9   # m: how far a row left out may be missed before it is added
 LEASH_SLACK = 1e-3  # m at least: see _leash_slack
 _NORMALS = polygon_normals(SIDES)
@@ -84,6 +86,8 @@ class Problem:
     margin: float = 1e-3       # m, kept from every separating line
     range_margin: float = 0.1  # m, taken off the radio reach while the robot stayed near moves
     range_margin_rest: float = 0.02  # m, ... and while it rests (docs/model.md)
+    keep_reach: bool = False   # may stay where it is inside the reach of a resting robot,
+                               # though within range_margin_rest of its edge (docs/model.md)
     progress: float = 0.5
     smooth: float = 0.01
     bias: np.ndarray = field(default_factory=lambda: np.zeros(2))
@@ -375,11 +379,18 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     at its end point for as long as the other robot still moves."""
     f = st.nfree
     for traj, reach in near:
-        margin = pb.range_margin if _moves(traj, pb.t0) else pb.range_margin_rest
+        moves = _moves(traj, pb.t0)
+        margin = pb.range_margin if moves else pb.range_margin_rest
         bound = max(reach - margin, 0.0) * _INNER
         e = _towards(np.asarray(pb.goal, float) - traj.end_position)
         j, bz, w, centre, tails = _NEAR.get((traj,), (pb.t0, pb.knots, pb.horizon),
                                             lambda: _near_geometry(pb, st, traj))
+        if pb.keep_reach and not moves:
+            # the polygon grown just enough to hold where the robot is now,
+            # but never past 1 mm inside the reach: it may stay where it is
+            off0 = pb.position[None, :] - centre
+            here = float((off0[:, None, 0] * e[None, :, 0] + off0[:, None, 1] * e[None, :, 1]).max())
+            bound = min(max(bound, here + KEEP_SLACK), max(reach - KEEP_EDGE, 0.0) * _INNER)
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
         x = _polygon_x(w, e).reshape(-1, 2 * f)

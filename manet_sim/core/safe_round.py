@@ -52,6 +52,8 @@ class SafeConfig:
     carrot: float = 3.0      # m; the cost aims at most this far along the way to the goal
     yield_gap: float = 0.3   # m; a robot ranked after a neighbour this close to it gives way
     round_period: float = 0.5  # s, Tc
+    goal_tolerance: float = 0.05  # m: arrived within this of the goal
+    keep_reach: bool = True  # an arrived robot may keep a link near the reach (corridor)
 
 
 @dataclass(frozen=True)
@@ -179,7 +181,9 @@ def decide(inp: RoundInputs) -> RoundDecision:
     target, bias = _aim(inp, p0, t0, blocking_ahead)
     base = Problem(t0, p0, v0, a0, target, cfg.horizon, cfg.knots, inp.max_speed, inp.max_accel,
                    inp.radius, leash=cfg.leash, lines=tuple(families), margin=cfg.margin,
-                   progress=cfg.progress, bias=bias)
+                   progress=cfg.progress, bias=bias,
+                   keep_reach=cfg.keep_reach and bool(np.hypot(*(p0 - inp.goal))
+                                                      <= cfg.goal_tolerance))
     options = [(robot, ((traj, reach),)) for robot, traj, reach in inp.near] or [(None, ())]
     best: tuple[Solution, int | None] | None = None
     # an option whose range rows do not bind is the best there is: the rest go unsolved

@@ -256,14 +256,17 @@ class Event:
 PROFILE_DEFAULTS = {
     "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
-              "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0},
+              "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
+              "keep_reach": False},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
-              "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0},
+              "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
+              "keep_reach": False},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
-             "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3},
+             "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
+             "keep_reach": True},
 }
 
 
@@ -323,6 +326,11 @@ class PlannerConfig:
     right_hand: float = _profiled(
         "right_hand: `safe` only: pull to the right, at this weight, when a neighbour blocks "
         "the way (the tie-breaking rule of docs/safety.md)", non_negative)
+    keep_reach: bool = _profiled(
+        "keep_reach: `safe` only: a robot within goal_tolerance of its goal may stay where "
+        "it is in radio reach of a resting robot it stays near, though closer to the edge "
+        "than the 2 cm a plan keeps (never closer than 1 mm), so that it stays a relay "
+        "others can use (docs/model.md)")
     leash: float = key(
         "m; `safe` only: how far a plan may take a robot from where it starts; 0: the largest "
         "value for which docs/safety.md's guarantee holds for this team", 0.0,

@@ -106,7 +106,9 @@ class SafeRoundPlanner(TreeView):
         self.config = SafeConfig(horizon=self.time.Tp, knots=self.cfg.knots, leash=leash,
                                  relaxed=self.cfg.relaxed, right_hand=self.cfg.right_hand,
                                  progress=self.cfg.progress_weight,
-                                 frozen_after=self.cfg.frozen_after, round_period=self.time.Tc)
+                                 frozen_after=self.cfg.frozen_after, round_period=self.time.Tc,
+                                 goal_tolerance=scenario.goal_tolerance,
+                                 keep_reach=self.cfg.keep_reach)
         self.commit_offset = self.cfg.wait_fraction * self.time.Tc
         self.delay_bound = delay
         self.plans: dict[int, dict[int, Trajectory]] = {}  # robot -> round -> trajectory
