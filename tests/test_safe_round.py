@@ -278,6 +278,10 @@ def test_an_arrived_robot_may_keep_a_link_near_the_edge_of_reach_but_not_past_it
         assert d.max() <= 3.0 - KEEP_EDGE + 1e-9
         if goal is here:  # at its goal it stays there
             assert np.abs(d - 2.995).max() < 1e-3
+    # closer to the edge than 1 mm it is not held there (nor pushed in): as without
+    edge = Problem(0.0, np.array([2.9995, 0.0]), np.zeros(2), np.zeros(2), np.array([2.9995, 0.0]),
+                   2.0, 8, 1.0, 1.0, R, leash=1.1, near=((access, 3.0),), keep_reach=True)
+    assert not solve(edge).ok
     # near a robot that moves it may not: the 0.1 m margin stands
     moving = direct_trajectory([0.0, 0.0], [0.2, 0.0], 1.0, 1.0, t0=0.0)
     pb = Problem(0.0, here, np.zeros(2), np.zeros(2), here, 2.0, 8, 1.0, 1.0, R, leash=1.1,

@@ -386,11 +386,13 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
         j, bz, w, centre, tails = _NEAR.get((traj,), (pb.t0, pb.knots, pb.horizon),
                                             lambda: _near_geometry(pb, st, traj))
         if pb.keep_reach and not moves:
-            # the polygon grown just enough to hold where the robot is now,
-            # but never past 1 mm inside the reach: it may stay where it is
+            # the polygon grown just enough to hold where the robot is now, if
+            # it then stays 1 mm inside the reach: it may stay where it is (and
+            # is never pushed away: a polygon that cannot hold it is not grown)
             off0 = pb.position[None, :] - centre
             here = float((off0[:, None, 0] * e[None, :, 0] + off0[:, None, 1] * e[None, :, 1]).max())
-            bound = min(max(bound, here + KEEP_SLACK), max(reach - KEEP_EDGE, 0.0) * _INNER)
+            if here + KEEP_SLACK <= max(reach - KEEP_EDGE, 0.0) * _INNER:
+                bound = max(bound, here + KEEP_SLACK)
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
         x = _polygon_x(w, e).reshape(-1, 2 * f)
