@@ -322,6 +322,11 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
 _MOVES = IdentityMemo()
 
 
+def moves_after(traj: Trajectory, t0: float) -> bool:
+    """Does ``traj`` still move after t0 (faster than MOVING anywhere)?"""
+    return _moves(traj, t0)
+
+
 def _moves(traj: Trajectory, t0: float) -> bool:
     """Does ``traj`` still move after t0 (faster than MOVING)? Remembered
     (``core.memo``): every robot near one robot asks it of the same plan."""

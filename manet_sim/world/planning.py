@@ -70,10 +70,13 @@ OFF_PLAN = 0.05  # m; a sensed robot this far from its latest plan is not follow
 OFF_STALE_PLAN = 0.01  # m; the same when its plan of this round has not come
 
 
-def handover_candidates(agent, index_of: dict, limit: int, allowed=lambda j: True) -> list[int]:
+def handover_candidates(agent, index_of: dict, limit: int, allowed=lambda j: True,
+                        deeper=lambda m: False) -> list[int]:
     """Robots that relayed the current routing update to ``agent`` from a
     layer no deeper than its own (so not its descendants), those whose last
-    beaconed position is nearest its goal first: at most ``limit``."""
+    beaconed position is nearest its goal first, then, in the places left,
+    those from one layer deeper that ``deeper`` says are not descendants
+    either: at most ``limit``."""
     r = agent.router
     goal = np.asarray(agent.spec.goal)
 
@@ -82,8 +85,12 @@ def handover_candidates(agent, index_of: dict, limit: int, allowed=lambda j: Tru
         return np.inf if info is None or info.position is None else float(
             np.hypot(*(np.asarray(info.position) - goal)))
 
-    found = sorted((distance_to_goal(m), index_of[m]) for m, layer in r.known_relays().items()
+    relays = r.known_relays().items()
+    found = sorted((distance_to_goal(m), index_of[m]) for m, layer in relays
                    if layer <= r.layer and allowed(index_of[m]))
+    if len(found) < limit:  # deeper ones only fill the places left
+        found += sorted((distance_to_goal(m), index_of[m]) for m, layer in relays
+                        if layer == r.layer + 1 and allowed(index_of[m]) and deeper(m))
     return [j for _, j in found[:limit]]
 
 

@@ -29,6 +29,7 @@ import time
 import numpy as np
 import simpy
 
+from ..core.corridor import moves_after
 from ..core.messages import Plan
 from ..core.ordering import Rank, plans_before
 from ..core.safe_round import THRESHOLD, Neighbour, RoundDecision, RoundInputs, SafeConfig, \
@@ -39,6 +40,8 @@ from .planning import TreeView, handover_candidates
 
 KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
+STALLED_ROUNDS = 4  # rounds without getting nearer the goal before deeper relays are tried
+STALL_PROGRESS = 0.01  # m nearer the goal that counts as progress
 RECENT_BEACON = 0.5  # rounds; a beacon heard this recently shows the robot was in range
 ANSWER_COPIES = 2  # times an answer is sent
 RESEND_GAP = 0.05  # s between two answers to PLANs that did not hold this robot's
@@ -126,6 +129,8 @@ class SafeRoundPlanner(TreeView):
         self._plan_heard_at: dict[int, float] = {}  # robot -> when a PLAN of it last came
         self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
+        self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
+        self._deeper: set[int] = set()  # relays of this round one layer deeper (_relays)
 
     # --- what the robot announces ---------------------------------------------
 
@@ -241,11 +246,29 @@ class SafeRoundPlanner(TreeView):
         if self.algorithm != "adaptive" or access is None or not r.connected or \
                 self.cfg.handover <= 0:
             return []
+        me = self.agent.id
+        self._deeper = set()
+
+        def not_below(m) -> bool:
+            # only for a stalled robot (STALLED_ROUNDS without getting nearer its
+            # goal): a relay one layer deeper that rests and whose plan stays near
+            # a robot other than this one, itself not staying near this one, so
+            # neither a child of this robot nor a grandchild
+            if self.round_k - self._closest[1] < STALLED_ROUNDS:
+                return False
+            j = self._index_of[m]
+            near = self.near_of.get(j)
+            newest = self.plans.get(j, {}).get(self.latest.get(j))
+            ok = (near is not None and near != me and self.near_of.get(self._index_of[near]) != me
+                  and newest is not None and not moves_after(newest, self.env.now))
+            if ok:
+                self._deeper.add(j)
+            return ok
         # not a relay whose own plan stays near this robot: two siblings that
         # hold on to each other both leave their parent
         return handover_candidates(
             self.agent, self._index_of, self.cfg.handover,
-            lambda j: j != access and self.near_of.get(j) != self.agent.id)
+            lambda j: j != access and self.near_of.get(j) != me, not_below)
 
     def _newest(self, j: int, k: int) -> Trajectory | None:
         """Robot j's plan of round k if heard, else its newest older one."""
@@ -298,6 +321,9 @@ class SafeRoundPlanner(TreeView):
         if not agent.alive:
             return
         missing = int(access is not None and waited and k not in self.plans.get(access, {}))
+        gap = float(np.hypot(*(own.state(t_commit)[0] - np.asarray(agent.spec.goal, float))))
+        if gap < self._closest[0] - STALL_PROGRESS:
+            self._closest = (gap, k)
         inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
         decision = decide(inputs)
@@ -407,8 +433,11 @@ class SafeRoundPlanner(TreeView):
                     traj = resting(p[j], t_commit)
                 if traj is not None:
                     reach = min(params.comm_range, self.team[j].spec.params.comm_range)
-                    if k not in self.plans.get(j, {}) and traj.t_end > t_commit:
-                        reach -= STALE_REACH  # it may be about to leave that plan
+                    # it may be about to leave that plan; a deeper relay plans
+                    # after this robot (its plan never comes in time) and rests
+                    if k not in self.plans.get(j, {}) and traj.t_end > t_commit and \
+                            j not in self._deeper:
+                        reach -= STALE_REACH
                     near.append((j, traj, reach))
         return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
                            params.radius, params.max_speed, params.max_accel,
