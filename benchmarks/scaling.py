@@ -22,8 +22,9 @@ wall second, against issue 14's targets (paper-16 20x, team-32 5x).
 
 Then the growth exponent: the slope of log(wall seconds per simulated
 second) against log N, fitted over the planning sizes from 16 up, and a
-profile of the N = 64 run (or the largest planning size below it): the top
-10 functions by cumulative time.
+profile of the N = 64 run (or the largest planning size below it), run again
+on its own so that the profiler does not slow the timed row: the top 10
+functions by cumulative time.
 """
 
 from __future__ import annotations
@@ -148,12 +149,15 @@ def main() -> None:
     print(f"{'run':<8} {'N':>5} {'wall s':>8} {'sim s':>6} {'sim/wall':>9} {'rounds':>7} "
           f"{'median ms':>9} {'p99 ms':>8} {'events':>10} {'peak MiB':>8} {'coll.':>5}",
           flush=True)
-    results, profile = [], None
+    results = []
     for n in plan:
-        r = in_process("plan", n, args.seconds, not args.no_profile and n == profiled)
-        profile = r.pop("profile", profile)
+        r = in_process("plan", n, args.seconds, False)
         results.append(r)
         print(row("adaptive", r), flush=True)
+    # the profile in a run of its own: cProfile slows what it watches, and the
+    # timed rows above feed the growth exponent
+    profile = None if args.no_profile or profiled is None else \
+        in_process("plan", profiled, args.seconds, True).get("profile")
     for n in route:
         print(row("routing", in_process("route", n, args.route_seconds, False)), flush=True)
     fit = [(r["n"], r["wall_s"] / r["sim_s"]) for r in results if r["n"] >= 16]
