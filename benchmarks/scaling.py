@@ -3,6 +3,7 @@
     python benchmarks/scaling.py [--plan 4,16,64,256] [--route 1024,4096]
                                  [--seconds 20] [--route-seconds 30] [--no-profile]
                                  [--shipped paper-16-robots,team-32] [--repeats 3]
+                                 [--mission 256]
 
 Planning runs: `adaptive` with the default (`safe`) planner on generated
 crossing-columns layouts (``robots: {generate: crossing-columns, count: N}``,
@@ -19,6 +20,11 @@ Shipped scenarios: each of ``--shipped`` (files in scenarios/) run whole
 with ``manet_sim.simulate`` (the world and its metrics, no files), the
 best wall time of ``--repeats`` runs in one process: simulated seconds per
 wall second, against issue 14's targets (paper-16 20x, team-32 5x).
+
+Mission: ``--mission`` robots (0: none) on the crossing-columns layout run
+until every robot has arrived (t_max 120 s), in a process of its own: wall
+time, travel time, collisions and peak memory, against issue 14's target
+(256 robots without a collision in under 10 minutes and 8 GB).
 
 Then the growth exponent: the slope of log(wall seconds per simulated
 second) against log N, fitted over the planning sizes from 16 up, and a
@@ -95,6 +101,19 @@ def shipped_run(name: str, repeats: int) -> dict:
             "collisions": s["collisions"]}
 
 
+def mission_run(n: int) -> dict:
+    import manet_sim
+    doc = {"name": f"mission-{n}", "leader": 1, "algorithm": "adaptive", "seed": 0,
+           "robots": {"generate": "crossing-columns", "count": n, "spacing": 1.5},
+           "time": {"t_max": 120.0}}
+    scenario = manet_sim.load_scenario(doc)
+    t0 = time.perf_counter()
+    s = manet_sim.simulate(scenario).summary
+    return {"n": n, "wall_s": time.perf_counter() - t0, "travel_s": s["travel_time_s"],
+            "feasible": s["feasible"], "collisions": s["collisions"],
+            "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
 def route_run(n: int, seconds: float) -> dict:
     sys.path.insert(0, str(HERE))
     from routing_scale import routing_run
@@ -131,6 +150,7 @@ def main() -> None:
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--shipped", default="paper-16-robots,team-32")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--mission", type=int, default=256)
     ap.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
     ap.add_argument("--profile-case", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -138,6 +158,8 @@ def main() -> None:
         kind = args.case[0]
         if kind == "shipped":
             r = shipped_run(args.case[1], int(float(args.case[2])))
+        elif kind == "mission":
+            r = mission_run(int(args.case[1]))
         else:
             n, seconds = int(args.case[1]), float(args.case[2])
             r = plan_run(n, seconds, args.profile_case) if kind == "plan" else route_run(n, seconds)
@@ -176,6 +198,12 @@ def main() -> None:
             print(f"{r['name']:<18} {r['wall_s']:>7.2f} {r['sim_s']:>6.2f} "
                   f"{r['sim_s'] / r['wall_s']:>9.2f} {str(r['feasible']):>8} {r['collisions']:>5}",
                   flush=True)
+    if args.mission > 0:
+        r = in_process("mission", args.mission, 0.0, False)
+        travel = "-" if r["travel_s"] is None else f"{r['travel_s']:.1f}"
+        print(f"\nmission: {r['n']} robots, crossing columns, until all arrive: wall "
+              f"{r['wall_s']:.1f} s, travel {travel} s, feasible {r['feasible']}, collisions "
+              f"{r['collisions']}, peak {r['peak_mib']:.0f} MiB", flush=True)
     if profile:
         print(f"\nprofile of the N = {profiled} run, top 10 by cumulative time:\n{profile}")
 

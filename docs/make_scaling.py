@@ -4,7 +4,7 @@
 
 Runs the scaling benchmark (planning at N = 4, 16, 64, 256, routing alone at
 N = 1024 and 4096, whole runs of the shipped paper-16 and team-32 scenarios,
-the growth exponent and the N = 64 profile) and puts its output, with the
+a 256-robot mission to the end, the growth exponent and the N = 64 profile) and puts its output, with the
 command and the machine, on the page.
 """
 
@@ -40,7 +40,9 @@ def main() -> None:
         "is in [benchmarks/README.md](../benchmarks/README.md#scalingpy). Issue 14's targets: "
         "a growth exponent of at most 1.2 from 16 to 256 robots, routing alone at "
         "4096 robots at least real time, and whole runs of `scenarios/paper-16-robots.yaml` "
-        f"and `scenarios/team-32.yaml` at least 20x and 5x real time.\n\nMachine: {machine}. Command: `{shown}`.\n\n"
+        "and `scenarios/team-32.yaml` at least 20x and 5x real time, and a 256-robot "
+        "crossing-columns mission without a collision in under 10 minutes and 8 GB."
+        f"\n\nMachine: {machine}. Command: `{shown}`.\n\n"
         f"```\n{out.rstrip()}\n```\n", encoding="utf-8")
     print(out)
     print(f"wrote {page.relative_to(ROOT)}")
