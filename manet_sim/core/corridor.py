@@ -323,11 +323,6 @@ _MOVES = IdentityMemo()
 
 
 def moves_after(traj: Trajectory, t0: float) -> bool:
-    """Does ``traj`` still move after t0 (faster than MOVING anywhere)?"""
-    return _moves(traj, t0)
-
-
-def _moves(traj: Trajectory, t0: float) -> bool:
     """Does ``traj`` still move after t0 (faster than MOVING)? Remembered
     (``core.memo``): every robot near one robot asks it of the same plan."""
     return _MOVES.get((traj,), (t0,), lambda: _still_moves(traj, t0))
@@ -384,7 +379,7 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     at its end point for as long as the other robot still moves."""
     f = st.nfree
     for traj, reach in near:
-        moves = _moves(traj, pb.t0)
+        moves = moves_after(traj, pb.t0)
         margin = pb.range_margin if moves else pb.range_margin_rest
         bound = max(reach - margin, 0.0) * _INNER
         e = _towards(np.asarray(pb.goal, float) - traj.end_position)

@@ -59,26 +59,16 @@ def _locals_many(trajs: list[Trajectory], ts_list: list[np.ndarray]) -> np.ndarr
                        len(traj.coefs) - 1)
         d_parts.append(ts - traj.breaks[i])
         c_parts.append(traj.coefs[i])
-    if len(trajs) == 1:
-        ts, d, c = ts_list[0], d_parts[0][:, None], c_parts[0]
-        t_start, t_end = trajs[0].t_start, trajs[0].t_end
-    else:
-        ts, d, c = np.concatenate(ts_list), np.concatenate(d_parts)[:, None], np.concatenate(c_parts)
-        counts = [len(x) for x in ts_list]
-        t_start = np.repeat([tr.t_start for tr in trajs], counts)
-        t_end = np.repeat([tr.t_end for tr in trajs], counts)
+    counts = [len(x) for x in ts_list]
+    ts, d, c = np.concatenate(ts_list), np.concatenate(d_parts)[:, None], np.concatenate(c_parts)
     out = np.zeros((len(ts), 4, 2))
     out[:, 0] = c[:, 0] + d * (c[:, 1] + d * (c[:, 2] + d * c[:, 3]))
     out[:, 1] = c[:, 1] + d * (2 * c[:, 2] + 3 * d * c[:, 3])
     out[:, 2] = c[:, 2] + 3 * d * c[:, 3]
     out[:, 3] = c[:, 3]
-    before, after = ts < t_start, ts >= t_end
+    before = ts < np.repeat([tr.t_start for tr in trajs], counts)
+    after = ts >= np.repeat([tr.t_end for tr in trajs], counts)
     out[before | after] = 0.0
-    if len(trajs) == 1:
-        out[before, 0] = trajs[0].coefs[0, 0]
-        if after.any():
-            out[after, 0] = trajs[0].end_position
-        return out
     if before.any():
         out[before, 0] = np.repeat([tr.coefs[0, 0] for tr in trajs], counts, axis=0)[before]
     if after.any():

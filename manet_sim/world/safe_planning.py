@@ -130,7 +130,6 @@ class SafeRoundPlanner(TreeView):
         self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
         self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
-        self._deeper: set[int] = set()  # relays of this round one layer deeper (_relays)
 
     # --- what the robot announces ---------------------------------------------
 
@@ -247,7 +246,6 @@ class SafeRoundPlanner(TreeView):
                 self.cfg.handover <= 0:
             return []
         me = self.agent.id
-        self._deeper = set()
 
         def not_below(m) -> bool:
             # only for a stalled robot (STALLED_ROUNDS without getting nearer its
@@ -259,11 +257,9 @@ class SafeRoundPlanner(TreeView):
             j = self._index_of[m]
             near = self.near_of.get(j)
             newest = self.plans.get(j, {}).get(self.latest.get(j))
-            ok = (near is not None and near != me and self.near_of.get(self._index_of[near]) != me
-                  and newest is not None and not moves_after(newest, self.env.now))
-            if ok:
-                self._deeper.add(j)
-            return ok
+            return (near is not None and near != me
+                    and self.near_of.get(self._index_of[near]) != me
+                    and newest is not None and not moves_after(newest, self.env.now))
         # not a relay whose own plan stays near this robot: two siblings that
         # hold on to each other both leave their parent
         return handover_candidates(
@@ -426,6 +422,7 @@ class SafeRoundPlanner(TreeView):
                 previous is None or self._plans_before_me(j),  # read only with a plan
                 other.max_speed))
         near = []
+        relayed_from = agent.router.known_relays()  # a relay deeper than this robot: _relays
         if access is not None:
             for j in [access] + self._relays(access):
                 traj = self._newest(j, k)
@@ -435,8 +432,9 @@ class SafeRoundPlanner(TreeView):
                     reach = min(params.comm_range, self.team[j].spec.params.comm_range)
                     # it may be about to leave that plan; a deeper relay plans
                     # after this robot (its plan never comes in time) and rests
-                    if k not in self.plans.get(j, {}) and traj.t_end > t_commit and \
-                            j not in self._deeper:
+                    deeper = j != access and \
+                        relayed_from.get(self.team[j].id, -1) > agent.router.layer
+                    if k not in self.plans.get(j, {}) and traj.t_end > t_commit and not deeper:
                         reach -= STALE_REACH
                     near.append((j, traj, reach))
         return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
