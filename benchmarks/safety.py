@@ -2,7 +2,7 @@
 generated layouts under radio faults and robot failures.
 
     python benchmarks/safety.py [--workers 2] [--quick] [--profile safe|paper|tuned]
-                                [--markdown FILE] [--only FAMILY[/N]]
+                                [--markdown FILE] [--only FAMILY[/N]] [--no-held-out]
 
 Each case is a generated layout (``robots: {generate: FAMILY, count: N}``,
 spacing 1.5 m, radii 0.15 m, robot 1 leading; random swaps of 6 and 12
@@ -16,6 +16,12 @@ overrides on one base scenario:
 - the middle robot failing with ``mode: brake`` (an emergency stop, outside
   the guarantee): its rows are reported apart, with the margin it would
   take (the deepest intrusion), and are left out of the totals.
+
+Held-out layouts, which no rule of the planner was worked out on: random
+swaps of 6, 9 and 12 robots with layout seeds 7-16, under no fault, delays
+and jitter only (where every robot must arrive). They have their own table
+and summary row and are left out of the totals (``--no-held-out`` skips
+them).
 
 The same layout under `direct` (straight to the goal, collisions ignored)
 runs once per case with no fault: its travel time is the lower bound the
@@ -66,10 +72,15 @@ class Case:
     family: str
     count: int
     seed: int = 0  # the scenario's seed, and the layout's for random-swap
+    held_out: bool = False  # not one of the layouts the planner was worked out on
 
     @property
     def label(self) -> str:
         return f"{self.family}/{self.count}" + (f"/s{self.seed}" if self.seed else "")
+
+    @property
+    def section(self) -> str:
+        return self.family + (" (held out)" if self.held_out else "")
 
 
 CASES = (
@@ -77,6 +88,11 @@ CASES = (
     + [Case("random-swap", n, s) for n in (6, 12) for s in range(7)]
     + [Case("crossing-columns", 8), Case("grid-flip", 9), Case("head-on", 8)]
 )
+# held-out layouts: other seeds and a size the rules above were not worked
+# out on, under the faults where every robot must arrive; their own table,
+# not in the totals
+HELD_OUT = [Case("random-swap", n, s, held_out=True) for n in (6, 9, 12) for s in range(7, 17)]
+HELD_OUT_FAULTS = ("none", "delay 1-20 ms", "jitter exp 20 ms")
 
 
 def faults(case: Case, direct_s: float) -> dict[str, dict]:
@@ -215,8 +231,12 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", choices=PROFILES, default="safe")
     ap.add_argument("--markdown", metavar="FILE", help="also write the tables into FILE")
     ap.add_argument("--only", metavar="FAMILY[/N]", help="only the cases of one family (size)")
+    ap.add_argument("--no-held-out", action="store_true",
+                    help="leave out the held-out random swaps (seeds 7-16, N = 6, 9, 12)")
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.quick or c.count <= 8]
+    if not args.quick and not args.no_held_out:
+        cases += HELD_OUT
     if args.only:
         family, _, n = args.only.partition("/")
         cases = [c for c in cases if c.family == family and (not n or str(c.count) == n)]
@@ -239,7 +259,8 @@ def main(argv=None) -> int:
         for c, d in bound.items():
             t_max = round(3 * d + 20, 1)
             for name, overrides in faults(c, d).items():
-                if args.quick and name not in QUICK_FAULTS:
+                if args.quick and name not in QUICK_FAULTS or \
+                        c.held_out and name not in HELD_OUT_FAULTS:
                     continue
                 jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
         print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
@@ -289,15 +310,15 @@ PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", 
 
 
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
-    families = list(dict.fromkeys(c.family for c in bound))
+    families = list(dict.fromkeys(c.section for c in bound))
     sections, summary_rows = [], []
     all_recs = []
     for fam in families:
         rows = []
-        sizes = list(dict.fromkeys(c.count for c in bound if c.family == fam))
+        sizes = list(dict.fromkeys(c.count for c in bound if c.section == fam))
         fam_recs, fam_direct, fam_keys = [], [], []
         for n in sizes:
-            group = [c for c in bound if c.family == fam and c.count == n]
+            group = [c for c in bound if c.section == fam and c.count == n]
             for fault in dict.fromkeys(k[1] for k in jobs if k[0] in group):
                 keys = [(c, fault) for c in group if (c, fault) in recs]
                 rs = [recs[k] for k in keys]
@@ -310,9 +331,12 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         sections.append((fam, rows))
         kept = [(r, d) for r, d, k in zip(fam_recs, fam_direct, fam_keys) if k != BRAKE]
         summary_rows.append(row(fam, "all (coast)", *map(list, zip(*kept))))
-        all_recs += kept
+        if not fam.endswith("(held out)"):
+            all_recs += kept
     if all_recs:
-        summary_rows.append(row("total", "all (coast)", *map(list, zip(*all_recs))))
+        held = any(c.held_out for c in bound)
+        summary_rows.append(row("total, held out excepted" if held else "total", "all (coast)",
+                                *map(list, zip(*all_recs))))
     brake = [r for (c, fault), r in recs.items() if fault == BRAKE and not r["error"]]
     depth = [-r["clearance"] for r in brake if r["clearance"] is not None]
     brake_line = (f"Under `mode: brake` (middle robot, {len(brake)} runs): "

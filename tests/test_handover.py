@@ -1,5 +1,5 @@
 """Handover under `adaptive` with the `safe` planner: which relays a robot
-may stay near, and two layouts whose last robot used to wait for ever
+may stay near, and three layouts whose last robot used to wait for ever
 (docs/safety.md, Connectivity stalls)."""
 
 from types import SimpleNamespace
@@ -31,12 +31,15 @@ def test_relays_one_layer_deeper_only_fill_the_places_the_others_leave():
     assert handover_candidates(agent, index_of, 4, deeper={4: False, 5: True}.get) == [2, 1, 4]
 
 
-@pytest.mark.parametrize("count, seed", [(6, 3), (12, 2)])
+@pytest.mark.parametrize("count, seed", [(6, 3), (12, 2), (12, 6)])
 def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     # 6 / 3: robot 5's goal is 3.19 m from the leader and only robot 6, one
     # layer deeper and at rest at its goal, can relay it there. 12 / 2: robot
     # 12 rests 2.995 m from robot 11, inside the 2 cm rest margin, and robot 7
-    # needs it as its relay (planner.keep_reach)
+    # needs it as its relay (planner.keep_reach). 12 / 6: robot 6's goal is
+    # within reach only of its children 4 and 12; robot 4, at its goal, stays
+    # near robot 5 instead once robot 6's PLAN says it is stalled, and so can
+    # be robot 6's deeper relay
     doc = {"name": "handover", "leader": 1, "seed": seed, "algorithm": "adaptive",
            "robot_defaults": {"radius": 0.15}, "time": {"t_max": 40.0},
            "robots": {"generate": "random-swap", "count": count, "spacing": 1.5, "seed": seed}}

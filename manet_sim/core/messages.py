@@ -48,3 +48,6 @@ class Plan:
     # robots whose plan of the previous round the sender held when it decided this
     # one (None: not said); a robot missing from it re-sends its plan
     holds: tuple | None = None
+    # the sender has come no nearer its goal for several rounds (`safe`): a
+    # robot at its goal that stays near it may stay near another relay instead
+    stalled: bool = False

@@ -84,7 +84,7 @@ class RoundInputs:
     max_speed: float
     max_accel: float
     neighbours: tuple[Neighbour, ...]
-    near: tuple = ()              # ((robot, Trajectory, reach), ...): options, the access robot first
+    near: tuple = ()              # ((robot, Trajectory, reach), ...): options, the preferred first
     config: SafeConfig | None = None
 
 

@@ -8,7 +8,8 @@ A datagram is a fixed header and a payload, big-endian, packed with
     BEACON  robot u16 | seq i32 | layer i16 | neighbours u16 | has position u8 | x f64 | y f64 |
             heard count i16 | heard u16 each
     SYNC    term i32 | update i32 | precedence i32 | leader u16 | layer i32 | sender u16
-    PLAN    robot u16 | round i32 | distress u8 | near i16 | holds count i16 | holds u16 each |
+    PLAN    robot u16 | round i32 | flags u8 (1 distress, 2 stalled) | near i16 |
+            holds count i16 | holds u16 each |
             segments u16 | breaks f64 (segments + 1) | coefficients f64 (segments x 4 x 2)
 
 Robots are named by their index in the scenario's team (which every robot
@@ -130,7 +131,8 @@ def _payload(message, index_of: dict) -> bytes:
     if isinstance(message, Plan):
         traj = message.trajectory
         holds = message.holds
-        head = _PLAN.pack(index_of[message.robot], message.round, message.distress,
+        flags = int(message.distress) | 2 * int(message.stalled)
+        head = _PLAN.pack(index_of[message.robot], message.round, flags,
                           _index(message.near, index_of))
         held = _ids(holds, index_of)
         m = len(traj.coefs)
@@ -176,9 +178,9 @@ def _sync(buf: memoryview, ids: tuple) -> Sync:
 
 
 def _plan(buf: memoryview, ids: tuple) -> Plan:
-    robot, round_, distress, near = _PLAN.unpack_from(buf)
-    if distress > 1:
-        raise WireError("PLAN distress flag is not 0 or 1")
+    robot, round_, flags, near = _PLAN.unpack_from(buf)
+    if flags > 3:
+        raise WireError(f"PLAN flags {flags}: only bits 1 (distress) and 2 (stalled) are defined")
     holds, at = _read_ids(buf, _PLAN.size, ids)
     (m,) = struct.unpack_from("!H", buf, at)
     at += 2
@@ -188,8 +190,8 @@ def _plan(buf: memoryview, ids: tuple) -> Plan:
     coefs = np.frombuffer(buf, ">f8", 8 * m, at + 8 * (m + 1)).astype(float).reshape(m, 4, 2)
     if not (np.all(np.isfinite(breaks)) and np.all(np.isfinite(coefs))):
         raise WireError("PLAN trajectory is not finite")
-    return Plan(_robot(robot, ids), round_, Trajectory(breaks, coefs), bool(distress),
-                _robot(near, ids), holds)
+    return Plan(_robot(robot, ids), round_, Trajectory(breaks, coefs), bool(flags & 1),
+                _robot(near, ids), holds, bool(flags & 2))
 
 
 _DECODERS = {1: _beacon, 2: _sync, 3: _plan}

@@ -117,6 +117,7 @@ class SafeRoundPlanner(TreeView):
         self.plans: dict[int, dict[int, Trajectory]] = {}  # robot -> round -> trajectory
         self.latest: dict[int, int] = {}  # robot -> newest round heard
         self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
+        self.stalled_of: dict[int, bool] = {}  # robot -> its newest plan says it is stalled
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
         self._waiting: tuple | None = None
@@ -130,6 +131,7 @@ class SafeRoundPlanner(TreeView):
         self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
         self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
+        self._gap = np.inf  # from the goal at this round's commit instant
 
     # --- what the robot announces ---------------------------------------------
 
@@ -168,6 +170,7 @@ class SafeRoundPlanner(TreeView):
             del rounds[min(rounds)]
         if msg.round >= self.latest.get(j, msg.round):
             self.near_of[j] = msg.near
+            self.stalled_of[j] = msg.stalled
         self.latest[j] = max(msg.round, self.latest.get(j, msg.round))
         self._answer_if_unheard(msg)
         if self._waiting is not None:
@@ -240,6 +243,21 @@ class SafeRoundPlanner(TreeView):
             other = Rank.of(self.team[j].id, info.layer, info.neighbours)
         return plans_before(mine, other)
 
+    def _stalled(self) -> bool:
+        """Not at the goal, and no nearer it for STALLED_ROUNDS rounds."""
+        return (self.round_k - self._closest[1] >= STALLED_ROUNDS
+                and self._gap > self.config.goal_tolerance)
+
+    def _options(self, access: int) -> list[int]:
+        """The robots to stay near, in order of preference: the access robot,
+        then the relays; but a robot at its goal whose access robot says it
+        is stalled prefers a relay, which leaves it free to be a deeper
+        relay of that robot (``_relays``)."""
+        relays = self._relays(access)
+        if relays and self._gap <= self.config.goal_tolerance and self.stalled_of.get(access):
+            return relays + [access]
+        return [access] + relays
+
     def _relays(self, access: int | None) -> list[int]:
         r = self.agent.router
         if self.algorithm != "adaptive" or access is None or not r.connected or \
@@ -286,7 +304,8 @@ class SafeRoundPlanner(TreeView):
         self.round_k = k
         self._round_seq = max(agent.announced_at, default=None)  # the beacon this round ranks on
         own = agent.kinematics.trajectory[me]
-        mid = Plan(agent.id, k - 1, own, near=self._own_near)  # holds: said with the first copy
+        mid = Plan(agent.id, k - 1, own, near=self._own_near,  # holds: said with the first copy
+                   stalled=self._last_plan is not None and self._last_plan.stalled)
         agent.send(mid)  # the mid copy
         if self._last_plan is None or self._last_plan.round < k - 1:
             self._last_plan = mid
@@ -320,6 +339,7 @@ class SafeRoundPlanner(TreeView):
         gap = float(np.hypot(*(own.state(t_commit)[0] - np.asarray(agent.spec.goal, float))))
         if gap < self._closest[0] - STALL_PROGRESS:
             self._closest = (gap, k)
+        self._gap = gap
         inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
         decision = decide(inputs)
@@ -339,7 +359,8 @@ class SafeRoundPlanner(TreeView):
             self._own_near = None if decision.near is None else self.team[decision.near].id
         holds = tuple(self.team[nb.index].id for nb in inputs.neighbours
                       if nb.previous is not None)
-        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near, holds=holds)
+        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near, holds=holds,
+                    stalled=self._stalled())
         self._last_plan = plan
         self._send(plan, self.cfg.plan_copies)
         if t_commit > env.now:
@@ -424,7 +445,7 @@ class SafeRoundPlanner(TreeView):
         near = []
         relayed_from = agent.router.known_relays()  # a relay deeper than this robot: _relays
         if access is not None:
-            for j in [access] + self._relays(access):
+            for j in self._options(access):
                 traj = self._newest(j, k)
                 if traj is None and j in sensed:
                     traj = resting(p[j], t_commit)
