@@ -18,9 +18,10 @@ overrides on one base scenario:
   take (the deepest intrusion), and are left out of the totals.
 
 Held-out layouts, which no rule of the planner was worked out on: random
-swaps of 6, 9 and 12 robots with layout seeds 7-16, under no fault, delays
-and jitter only (where every robot must arrive). They have their own table
-and summary row and are left out of the totals (``--no-held-out`` skips
+swaps of 6, 9 and 12 robots with layout seeds 7-16, circle swaps of 6 and
+12, crossing columns of 4 and 12, grid flips of 4 and 16 and head-on files
+of 4 and 12, under every fault but the brake. They have their own tables
+and summary rows and are left out of the totals (``--no-held-out`` skips
 them).
 
 The same layout under `direct` (straight to the goal, collisions ignored)
@@ -88,11 +89,13 @@ CASES = (
     + [Case("random-swap", n, s) for n in (6, 12) for s in range(7)]
     + [Case("crossing-columns", 8), Case("grid-flip", 9), Case("head-on", 8)]
 )
-# held-out layouts: other seeds and a size the rules above were not worked
-# out on, under the faults where every robot must arrive; their own table,
-# not in the totals
-HELD_OUT = [Case("random-swap", n, s, held_out=True) for n in (6, 9, 12) for s in range(7, 17)]
-HELD_OUT_FAULTS = ("none", "delay 1-20 ms", "jitter exp 20 ms")
+# held-out layouts, which no rule of the planner was worked out on: other
+# seeds, and sizes the suite above does not run; every fault but the brake
+# (their own tables, not in the totals)
+HELD_OUT = ([Case("random-swap", n, s, held_out=True) for n in (6, 9, 12) for s in range(7, 17)]
+            + [Case(family, n, held_out=True) for family, sizes in
+               (("circle-swap", (6, 12)), ("crossing-columns", (4, 12)), ("grid-flip", (4, 16)),
+                ("head-on", (4, 12))) for n in sizes])
 
 
 def faults(case: Case, direct_s: float) -> dict[str, dict]:
@@ -232,7 +235,7 @@ def main(argv=None) -> int:
     ap.add_argument("--markdown", metavar="FILE", help="also write the tables into FILE")
     ap.add_argument("--only", metavar="FAMILY[/N]", help="only the cases of one family (size)")
     ap.add_argument("--no-held-out", action="store_true",
-                    help="leave out the held-out random swaps (seeds 7-16, N = 6, 9, 12)")
+                    help="leave out the held-out layouts")
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.quick or c.count <= 8]
     if not args.quick and not args.no_held_out:
@@ -259,8 +262,7 @@ def main(argv=None) -> int:
         for c, d in bound.items():
             t_max = round(3 * d + 20, 1)
             for name, overrides in faults(c, d).items():
-                if args.quick and name not in QUICK_FAULTS or \
-                        c.held_out and name not in HELD_OUT_FAULTS:
+                if args.quick and name not in QUICK_FAULTS or c.held_out and name == BRAKE:
                     continue
                 jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
         print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
@@ -312,7 +314,7 @@ PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", 
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     families = list(dict.fromkeys(c.section for c in bound))
     sections, summary_rows = [], []
-    all_recs = []
+    all_recs, held_recs = [], []
     for fam in families:
         rows = []
         sizes = list(dict.fromkeys(c.count for c in bound if c.section == fam))
@@ -331,12 +333,15 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         sections.append((fam, rows))
         kept = [(r, d) for r, d, k in zip(fam_recs, fam_direct, fam_keys) if k != BRAKE]
         summary_rows.append(row(fam, "all (coast)", *map(list, zip(*kept))))
-        if not fam.endswith("(held out)"):
+        if fam.endswith("(held out)"):
+            held_recs += kept
+        else:
             all_recs += kept
     if all_recs:
-        held = any(c.held_out for c in bound)
-        summary_rows.append(row("total, held out excepted" if held else "total", "all (coast)",
-                                *map(list, zip(*all_recs))))
+        summary_rows.append(row("total, held out excepted" if held_recs else "total",
+                                "all (coast)", *map(list, zip(*all_recs))))
+    if held_recs:
+        summary_rows.append(row("total, held out", "all (coast)", *map(list, zip(*held_recs))))
     brake = [r for (c, fault), r in recs.items() if fault == BRAKE and not r["error"]]
     depth = [-r["clearance"] for r in brake if r["clearance"] is not None]
     brake_line = (f"Under `mode: brake` (middle robot, {len(brake)} runs): "
@@ -359,7 +364,7 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
               f"{text_table(PAPER16_HEAD, paper16)}")
     bad = []
     for (c, fault), r in recs.items():
-        where = f"{c.family} N={c.count} seed={c.seed} fault={fault!r}"
+        where = f"{c.section} N={c.count} seed={c.seed} fault={fault!r}"
         if r["error"]:
             bad.append(f"ERROR      {where}: {r['error']}")
             continue

@@ -84,6 +84,7 @@ class RoundLog:
     def __init__(self):
         self.rows: list[tuple] = []
         self.resent = 0  # PLANs sent again because a neighbour's PLAN showed it lacked them
+        self.relayed = 0  # neighbours' PLANs sent on because their mid copy did not come
         self.plans: list[tuple] = []  # (robot, round, trajectory followed from that round)
 
     def plan(self, robot: int, round_: int, trajectory) -> None:
@@ -108,11 +109,13 @@ class RoundLog:
         """solves, median and p90 solve time (ms, wall clock), failures (no
         plan met every constraint: relaxed, fallback, braking or failed), relaxed rounds,
         stale rounds (a predecessor's plan for the round never came), and
-        PLANs resent (``safe``: answers to neighbours that lacked one)."""
+        PLANs resent (``safe``: answers to neighbours that lacked one) and
+        relayed (``safe``: neighbours' plans sent on when their mid copy did
+        not come)."""
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
                     "relaxed": 0, "stale_rounds": 0, "max_violation": None,
-                    "resent": self.resent}
+                    "resent": self.resent, "relayed": self.relayed}
         ms = np.array([r[7] for r in self.rows])
         return {"solves": len(self.rows),
                 "median_ms": round(float(np.median(ms)), 3),
@@ -121,7 +124,7 @@ class RoundLog:
                 "relaxed": sum(r[4] == "relaxed" for r in self.rows),
                 "stale_rounds": sum(r[6] > 0 for r in self.rows),
                 "max_violation": float(max(r[9] for r in self.rows)),
-                "resent": self.resent}
+                "resent": self.resent, "relayed": self.relayed}
 
 
 @dataclass

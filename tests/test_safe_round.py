@@ -100,6 +100,24 @@ def test_a_neighbour_out_of_range_is_left_to_the_leash_and_a_long_silent_one_is_
     assert gap(d.trajectory, resting([1.0, 0.0], 0.0), 3.25, 8.0) >= 2 * R
 
 
+def test_a_robot_taken_for_crashed_on_a_relay_is_kept_clear_of_only_where_its_plan_reaches():
+    # silent for two rounds, last seen resting 3.5 m away: unheard, it may
+    # have gone anywhere within u_max per round since, so the robot keeps its
+    # trajectory; relayed as crashed, it is exactly on that plan, out of reach
+    own = resting([0.0, 0.0], 0.0)
+    there = resting([3.5, 0.0], 0.0)
+    for relayed, status in ((False, "blocked"), (True, "ok")):
+        nb = Neighbour(1, R, 3.0, None, there, 1, True, relayed_silent=relayed)
+        d = decide(RoundInputs(0, 4, 2.25, own, np.array([0.0, 5.0]), R, 1.0, 1.0, (nb,), (),
+                               CONFIG))
+        assert d.status == status, relayed
+    # but one that its plan can reach is kept clear of all the same
+    near = Neighbour(1, R, 3.0, None, resting([1.0, 0.0], 0.0), 1, True, relayed_silent=True)
+    d = decide(RoundInputs(0, 4, 2.25, own, np.array([5.0, 0.0]), R, 1.0, 1.0, (near,), (),
+                           CONFIG))
+    assert d.status == "blocked" and d.trajectory is own
+
+
 @pytest.mark.parametrize("knots", [4, 8])
 def test_the_committed_trajectory_is_always_a_feasible_next_plan(knots):
     """Recursive feasibility: the rest of the last plan, shifted by a round,

@@ -71,6 +71,8 @@ class Neighbour:
     before_me: bool = True        # it plans first by Algorithm 3, as far as this robot knows
     #                               (read only when ``previous`` is known)
     max_speed: float = 1.0
+    relayed_silent: bool = False  # expected only because a neighbour of it relayed its plan
+    #                               (it fell silent where that neighbour should hear it)
 
 
 @dataclass(frozen=True)
@@ -156,10 +158,13 @@ def decide(inp: RoundInputs) -> RoundDecision:
             # never heard, standing: an obstacle
             clear_of.append((nb, resting(nb.sensed[0], t0), frozen))
             continue
+        # wherever it went since its last plan, it cannot reach this one; a robot
+        # taken for crashed only on a relay's word coasts on that very plan
         if nb.latest is not None and nb.sensed is None and not _could_meet(
-                p0, cfg.leash + nb.max_speed * cfg.round_period * (silent + 1), nb.latest, t0,
-                reach):
-            continue  # wherever it went since its last plan, it cannot reach this one
+                p0, cfg.leash + (0.0 if nb.relayed_silent else
+                                 nb.max_speed * cfg.round_period * (silent + 1)),
+                nb.latest, t0, reach):
+            continue
         blocked.append(nb.index)
     # both robots start the lines at the later of the two plans' starts, so
     # that they cut time the same way whatever their clocks

@@ -7,6 +7,10 @@ S = ``wait_fraction`` Tc) runs in four steps:
    once more: the *mid copy*. Together with the first copy of each plan,
    it bounds how far two robots that hear nothing of each other can be
    apart (docs/safety.md).
+   With it, it sends on (``relayed``) the newest plan of each neighbour
+   from which nothing came in round k - 1 although that plan puts it in
+   radio range (it has crashed, under the model's radio), so that a robot
+   that never heard it learns what it coasts on (docs/safety.md, Crash).
 2. It waits until t_k + ``delay_bound`` (so that every mid copy sent at t_k
    has arrived) and, at most until T_k less ``compute_time``, for the
    round-k PLAN of the robot whose range it must keep (its access robot
@@ -118,6 +122,7 @@ class SafeRoundPlanner(TreeView):
         self.latest: dict[int, int] = {}  # robot -> newest round heard
         self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
         self.stalled_of: dict[int, bool] = {}  # robot -> its newest plan says it is stalled
+        self.silent: dict[int, float] = {}  # robot -> when a relay last said it fell silent
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
         self._waiting: tuple | None = None
@@ -163,7 +168,11 @@ class SafeRoundPlanner(TreeView):
 
     def on_plan(self, msg: Plan) -> None:
         j = self._index_of[msg.robot]
+        if msg.relayed:
+            self._on_relayed(j, msg)
+            return
         self._plan_heard_at[j] = self.env.now
+        self.silent.pop(j, None)
         rounds = self.plans.setdefault(j, {})
         rounds[msg.round] = msg.trajectory
         if len(rounds) > KEEP_ROUNDS:
@@ -178,6 +187,53 @@ class SafeRoundPlanner(TreeView):
             # the robot waited for, or the access robot now (a SYNC came meanwhile)
             if msg.round == k and not event.triggered and (j == j_wait or j == self._access()):
                 event.succeed()
+
+    def _on_relayed(self, j: int, msg: Plan) -> None:
+        """A plan of robot j that a neighbour sent on: kept like one heard
+        from j (the trajectory is j's, bit for bit) unless it is older than
+        what this robot holds; it says nothing of whether j is in range, so
+        it neither counts as hearing j nor is answered."""
+        if j == self.agent.index or msg.round < self.latest.get(j, msg.round):
+            return
+        if msg.round == self.latest.get(j) and self._plan_heard_at.get(j, -np.inf) > \
+                self.env.now - self.time.Tc:
+            return  # it was heard this last round itself: not silent
+        self.silent[j] = self.env.now
+        if msg.round in self.plans.get(j, {}):
+            return
+        rounds = self.plans.setdefault(j, {})
+        rounds[msg.round] = msg.trajectory
+        if len(rounds) > KEEP_ROUNDS:
+            del rounds[min(rounds)]
+        self.latest[j] = msg.round
+        self.near_of[j] = msg.near
+        self.stalled_of[j] = msg.stalled
+
+    def _relay_silent(self, k: int, t_start: float, t_commit: float) -> None:
+        """At t_k, send on the newest plan of each neighbour that has fallen
+        silent where the model's radio would have carried its messages:
+        nothing at all came from it in round k - 1 (no plan copy, mid copy,
+        answer or beacon), although its newest plan puts it in radio range
+        all the while it would have sent its plan of round k - 1
+        (``_should_have_heard``). Under the model's radio it has crashed and
+        coasts on that plan, and a robot that never heard it could not tell
+        it from one out of range (docs/safety.md, Crash). A robot rightly
+        silent is never relayed: a run without faults sends no relay."""
+        since = t_start - self.time.Tc
+        for j in sorted(self.plans):
+            latest = self.latest.get(j)
+            traj = None if latest is None else self.plans[j].get(latest)
+            if traj is None or latest >= k - 1:
+                continue
+            info = self.agent.neighbours.get(self.team[j].id)
+            if self._plan_heard_at.get(j, -np.inf) >= since or \
+                    (info is not None and info.heard_at >= since):
+                continue
+            if not self._should_have_heard(j, traj, latest + 1, t_commit, k):
+                continue
+            self.log.relayed += 1
+            self.agent.send(Plan(self.team[j].id, latest, traj, near=self.near_of.get(j),
+                                 stalled=self.stalled_of.get(j, False), relayed=True))
 
     def _answer_if_unheard(self, msg: Plan) -> None:
         """A neighbour's PLAN says which robots' previous plans it held. If
@@ -315,6 +371,7 @@ class SafeRoundPlanner(TreeView):
         self._positions[k] = (own.state(earliest)[0], own.state(t_commit)[0])
         for old in [r for r in self._positions if r < k - 4 * self.cfg.frozen_after]:
             del self._positions[old]
+        self._relay_silent(k, t_start, t_commit)  # with the mid copy: it comes as early
         if earliest > env.now:
             yield env.timeout(earliest - env.now)
         waited = 0
@@ -437,11 +494,16 @@ class SafeRoundPlanner(TreeView):
                 expected = self._heard_since(j, k, t_start)
             if not expected and latest is not None and previous is None:
                 expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
+            relayed_silent = False
+            if not expected and latest is not None and previous is None:
+                # a neighbour of it says it fell silent where it should have been
+                # heard (its relay came this round or the last)
+                expected = relayed_silent = self.silent.get(j, -np.inf) >= t_start - self.time.Tc
             neighbours.append(Neighbour(
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
                 (p[j].copy(), v[j].copy()) if j in sensed else None,
                 previous is None or self._plans_before_me(j),  # read only with a plan
-                other.max_speed))
+                other.max_speed, relayed_silent))
         near = []
         relayed_from = agent.router.known_relays()  # a relay deeper than this robot: _relays
         if access is not None:

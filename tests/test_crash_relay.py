@@ -1,0 +1,42 @@
+"""A crashed robot's last plan, sent on by the neighbours that heard it
+(docs/safety.md, Crash): a robot that never heard the crashed one learns
+what it coasts on before it can run into it."""
+
+import pytest
+
+import manet_sim
+
+
+def _generated(family, count, seed, t_fail, fail):
+    layout = {"generate": family, "count": count, "spacing": 1.5}
+    if family == "random-swap":
+        layout["seed"] = seed
+    return {"name": "crash", "leader": 1, "seed": seed, "algorithm": "adaptive",
+            "robot_defaults": {"radius": 0.15}, "time": {"t_max": 40.0},
+            "robots": layout, "events": [{"t": t_fail, "fail": fail}]}
+
+
+@pytest.mark.parametrize("family, count, seed, t_fail, fail", [
+    # robot 5 fails out of robot 4's range with robots 6 and 9 near it;
+    # robot 4 drove into it at 0.054 m
+    ("random-swap", 9, 13, 2.2, 5),
+    # robot 3 fails out of robot 1's range; robot 1 held its plan but, not
+    # expecting to hear it, drove into it where it came to rest
+    ("random-swap", 6, 11, 2.9, 3),
+    # robot 6 fails out of robot 9's range
+    ("random-swap", 12, 14, 3.0, 6),
+])
+def test_a_robot_that_never_heard_a_crashed_one_keeps_clear_of_it(family, count, seed, t_fail,
+                                                                  fail):
+    s = manet_sim.simulate(manet_sim.load_scenario(
+        _generated(family, count, seed, t_fail, fail))).summary
+    assert s["robots_failed"] == [fail]
+    assert s["solver"]["relayed"] > 0
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+
+
+def test_a_run_without_faults_relays_nothing():
+    # a robot is relayed only when it fell silent where the model's radio
+    # would have carried its messages
+    s = manet_sim.simulate(manet_sim.load_scenario("scenarios/paper-16-robots.yaml")).summary
+    assert s["solver"]["relayed"] == 0
