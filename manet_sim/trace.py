@@ -84,7 +84,7 @@ class RoundLog:
     def __init__(self):
         self.rows: list[tuple] = []
         self.resent = 0  # PLANs sent again because a neighbour's PLAN showed it lacked them
-        self.relayed = 0  # neighbours' PLANs sent on because their mid copy did not come
+        self.relayed = 0  # neighbours' PLANs sent on: nothing came from them for a round
         self.plans: list[tuple] = []  # (robot, round, trajectory followed from that round)
 
     def plan(self, robot: int, round_: int, trajectory) -> None:
@@ -110,8 +110,8 @@ class RoundLog:
         plan met every constraint: relaxed, fallback, braking or failed), relaxed rounds,
         stale rounds (a predecessor's plan for the round never came), and
         PLANs resent (``safe``: answers to neighbours that lacked one) and
-        relayed (``safe``: neighbours' plans sent on when their mid copy did
-        not come)."""
+        relayed (``safe``: neighbours' plans sent on when nothing came from
+        them for a round although they should have been heard)."""
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
                     "relaxed": 0, "stale_rounds": 0, "max_violation": None,

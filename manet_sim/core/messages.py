@@ -51,6 +51,6 @@ class Plan:
     # the sender has come no nearer its goal for several rounds (`safe`): a
     # robot at its goal that stays near it may stay near another relay instead
     stalled: bool = False
-    # sent on by a neighbour of ``robot`` that missed its mid copy although it
-    # should have heard it (`safe`: it may have crashed, docs/safety.md)
+    # sent on by a neighbour of ``robot`` that heard nothing from it for a round
+    # although it should have (`safe`: it has crashed, docs/safety.md)
     relayed: bool = False

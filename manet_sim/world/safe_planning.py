@@ -173,6 +173,17 @@ class SafeRoundPlanner(TreeView):
             return
         self._plan_heard_at[j] = self.env.now
         self.silent.pop(j, None)
+        self._keep(j, msg)
+        self._answer_if_unheard(msg)
+        if self._waiting is not None:
+            k, j_wait, event = self._waiting
+            # the robot waited for, or the access robot now (a SYNC came meanwhile)
+            if msg.round == k and not event.triggered and (j == j_wait or j == self._access()):
+                event.succeed()
+
+    def _keep(self, j: int, msg: Plan) -> None:
+        """Hold robot j's plan of ``msg.round`` (the last KEEP_ROUNDS rounds),
+        and what its newest plan says."""
         rounds = self.plans.setdefault(j, {})
         rounds[msg.round] = msg.trajectory
         if len(rounds) > KEEP_ROUNDS:
@@ -180,13 +191,7 @@ class SafeRoundPlanner(TreeView):
         if msg.round >= self.latest.get(j, msg.round):
             self.near_of[j] = msg.near
             self.stalled_of[j] = msg.stalled
-        self.latest[j] = max(msg.round, self.latest.get(j, msg.round))
-        self._answer_if_unheard(msg)
-        if self._waiting is not None:
-            k, j_wait, event = self._waiting
-            # the robot waited for, or the access robot now (a SYNC came meanwhile)
-            if msg.round == k and not event.triggered and (j == j_wait or j == self._access()):
-                event.succeed()
+            self.latest[j] = msg.round
 
     def _on_relayed(self, j: int, msg: Plan) -> None:
         """A plan of robot j that a neighbour sent on: kept like one heard
@@ -199,15 +204,8 @@ class SafeRoundPlanner(TreeView):
                 self.env.now - self.time.Tc:
             return  # it was heard this last round itself: not silent
         self.silent[j] = self.env.now
-        if msg.round in self.plans.get(j, {}):
-            return
-        rounds = self.plans.setdefault(j, {})
-        rounds[msg.round] = msg.trajectory
-        if len(rounds) > KEEP_ROUNDS:
-            del rounds[min(rounds)]
-        self.latest[j] = msg.round
-        self.near_of[j] = msg.near
-        self.stalled_of[j] = msg.stalled
+        if msg.round not in self.plans.get(j, {}):
+            self._keep(j, msg)
 
     def _relay_silent(self, k: int, t_start: float, t_commit: float) -> None:
         """At t_k, send on the newest plan of each neighbour that has fallen
@@ -299,10 +297,13 @@ class SafeRoundPlanner(TreeView):
             other = Rank.of(self.team[j].id, info.layer, info.neighbours)
         return plans_before(mine, other)
 
+    def _no_progress(self) -> bool:
+        """No nearer the goal for STALLED_ROUNDS rounds."""
+        return self.round_k - self._closest[1] >= STALLED_ROUNDS
+
     def _stalled(self) -> bool:
         """Not at the goal, and no nearer it for STALLED_ROUNDS rounds."""
-        return (self.round_k - self._closest[1] >= STALLED_ROUNDS
-                and self._gap > self.config.goal_tolerance)
+        return self._no_progress() and self._gap > self.config.goal_tolerance
 
     def _options(self, access: int) -> list[int]:
         """The robots to stay near, in order of preference: the access robot,
@@ -326,7 +327,7 @@ class SafeRoundPlanner(TreeView):
             # goal): a relay one layer deeper that rests and whose plan stays near
             # a robot other than this one, itself not staying near this one, so
             # neither a child of this robot nor a grandchild
-            if self.round_k - self._closest[1] < STALLED_ROUNDS:
+            if not self._no_progress():
                 return False
             j = self._index_of[m]
             near = self.near_of.get(j)
