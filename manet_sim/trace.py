@@ -84,7 +84,8 @@ class RoundLog:
     def __init__(self):
         self.rows: list[tuple] = []
         self.resent = 0  # PLANs sent again because a neighbour's PLAN showed it lacked them
-        self.relayed = 0  # neighbours' PLANs sent on: nothing came from them for a round
+        self.relayed = 0  # neighbours' PLANs sent on: their mid copy, or all of a round, missing
+        self.revised = 0  # decisions revised before the commit on a plan sent on late
         self.plans: list[tuple] = []  # (robot, round, trajectory followed from that round)
 
     def plan(self, robot: int, round_: int, trajectory) -> None:
@@ -110,12 +111,15 @@ class RoundLog:
         plan met every constraint: relaxed, fallback, braking or failed), relaxed rounds,
         stale rounds (a predecessor's plan for the round never came), and
         PLANs resent (``safe``: answers to neighbours that lacked one) and
-        relayed (``safe``: neighbours' plans sent on when nothing came from
-        them for a round although they should have been heard)."""
+        relayed (``safe``: neighbours' plans sent on when their mid copy, or
+        everything for a round, did not come although they should have been
+        heard) and revised (``safe``: decisions changed before the commit
+        instant on such a plan)."""
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
                     "relaxed": 0, "stale_rounds": 0, "max_violation": None,
-                    "resent": self.resent, "relayed": self.relayed}
+                    "resent": self.resent, "relayed": self.relayed,
+                "revised": self.revised}
         ms = np.array([r[7] for r in self.rows])
         return {"solves": len(self.rows),
                 "median_ms": round(float(np.median(ms)), 3),
@@ -124,7 +128,8 @@ class RoundLog:
                 "relaxed": sum(r[4] == "relaxed" for r in self.rows),
                 "stale_rounds": sum(r[6] > 0 for r in self.rows),
                 "max_violation": float(max(r[9] for r in self.rows)),
-                "resent": self.resent, "relayed": self.relayed}
+                "resent": self.resent, "relayed": self.relayed,
+                "revised": self.revised}
 
 
 @dataclass

@@ -1,6 +1,7 @@
 """A crashed robot's last plan, sent on by the neighbours that heard it
 (docs/safety.md, Crash): a robot that never heard the crashed one learns
-what it coasts on before it can run into it."""
+what it coasts on before it can run into it, and a decision made without
+it is revised before its commit instant."""
 
 import pytest
 
@@ -35,8 +36,31 @@ def test_a_robot_that_never_heard_a_crashed_one_keeps_clear_of_it(family, count,
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
 
 
-def test_a_run_without_faults_relays_nothing():
-    # a robot is relayed only when it fell silent where the model's radio
-    # would have carried its messages
+@pytest.mark.parametrize("algorithm, revised", [
+    # robot 4 waits for its access robot's plan; robot 2's plan comes meanwhile
+    ("adaptive", False),
+    # nobody waits: robot 4 decides before robot 2's plan comes, and revises
+    ("collision-only", True),
+])
+def test_a_robot_that_crashed_before_its_mid_copy_is_kept_clear_of(algorithm, revised):
+    # head-on/4: robot 2 fails at 1.7 s, after its PLAN of round 3 (sent
+    # while robot 4 was out of its range) and before its mid copy at 2.0 s,
+    # when robot 4 is in range. Robots 1 and 3, whose mid copy of robot 2 did
+    # not come, send its plan on. Without that, robot 4 decided round 4
+    # without robot 2 and came 0.009 m too close to where it came to rest.
+    doc = _generated("head-on", 4, 0, 1.7, 2)
+    doc["algorithm"] = algorithm
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    assert s["robots_failed"] == [2]
+    assert s["solver"]["relayed"] > 0
+    if revised:
+        assert s["solver"]["revised"] > 0
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+
+
+def test_a_run_without_faults_relays_and_revises_nothing():
+    # a robot is relayed only when its mid copy, or all of a round, did not
+    # come where the model's radio would have carried it
     s = manet_sim.simulate(manet_sim.load_scenario("scenarios/paper-16-robots.yaml")).summary
     assert s["solver"]["relayed"] == 0
+    assert s["solver"]["revised"] == 0

@@ -78,11 +78,14 @@ def test_plan_copies_repeat_each_plan_and_cut_stale_rounds_under_loss():
     start = len(lossy.robots)  # each robot announces its resting start once
     # per round: the plan, plan_copies - 1 repeats, and the mid copy of the plan before
     # (the round the end of the run cuts short, one per robot, is not logged); and
-    # the answers to neighbours whose PLAN showed a lost one
+    # the answers to neighbours whose PLAN showed a lost one, the plans of
+    # neighbours sent on, and revised PLANs (each sent at least twice)
     for result, per_round in ((once, 2), (twice, 3)):
         rounds = len(result.trace.rounds.rows)
-        resent = result.summary["solver"]["resent"]
-        sent = result.summary["traffic"]["PLAN"]["sent"] - resent
+        solver = result.summary["solver"]
+        resent = solver["resent"]
+        sent = (result.summary["traffic"]["PLAN"]["sent"] - resent - solver["relayed"]
+                - max(per_round - 1, 2) * solver["revised"])
         assert resent > 0  # 30 % loss: some PLAN goes missing
         assert per_round * rounds + start <= sent <= per_round * (rounds + start) + start
     assert twice.summary["solver"]["stale_rounds"] < 0.75 * once.summary["solver"]["stale_rounds"]

@@ -150,7 +150,7 @@ BEACON_ONLY = {
 
 
 def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
-    left_out = []
+    left_out, beacon_only = [], []
     original = sp.SafeRoundPlanner._inputs
 
     def inputs(self, k, t_start, t_commit, access):
@@ -158,17 +158,23 @@ def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
         there = {nb.index for nb in inp.neighbours}
         for rid, info in self.agent.neighbours.items():
             j = self._index_of[rid]
-            if info.heard_at >= t_start - sp.RECENT_BEACON * self.time.Tc and j not in there:
-                left_out.append((k, self.agent.index, j))
+            if info.heard_at >= t_start - sp.RECENT_BEACON * self.time.Tc:
+                if j not in there:
+                    left_out.append((k, self.agent.index, j))
+                elif not self.plans.get(j):
+                    beacon_only.append((self.agent.index, k))
         return inp
 
     monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", inputs)
     # without the answers to beacons (which here get robot 4's plan to robot 3 in time),
     # so that the case arises
     monkeypatch.setattr(sp.SafeRoundPlanner, "on_beacon", lambda self, beacon: None)
-    result = manet_sim.simulate(manet_sim.load_scenario(BEACON_ONLY))
+    # seed 3: robot 4 has robot 3's beacon in round 4 and no plan of it at all
+    # (the layout's own seed gave the case before relayed plans changed the loss draws)
+    result = manet_sim.simulate(manet_sim.load_scenario({**BEACON_ONLY, "seed": 3}))
     assert not left_out
     assert result.summary["collisions"] == 0
-    # robot 3 lacked every plan of robot 4 in round 4 while it had its beacon
-    row = [r for r in result.trace.rounds.rows if r[0] == 2 and r[1] == 4][0]
-    assert row[4] == "blocked"
+    # a robot that held no plan of a neighbour whose beacon it had kept its trajectory
+    status = {(r[0], r[1]): r[4] for r in result.trace.rounds.rows}
+    assert beacon_only
+    assert all(status[key] == "blocked" for key in beacon_only)

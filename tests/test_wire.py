@@ -38,7 +38,7 @@ beacons = st.builds(Beacon, robot, i32, st.none() | st.integers(0, 32767),
 syncs = st.builds(Sync, i32, i32, i32, robot, i32, robot)
 plans = st.builds(Plan, robot, i32, trajectories(), st.booleans(), st.none() | robot,
                   st.none() | st.lists(robot, max_size=len(IDS)).map(tuple), st.booleans(),
-                  st.booleans())
+                  st.booleans(), st.booleans())
 
 
 def same(a, b) -> bool:
@@ -46,8 +46,9 @@ def same(a, b) -> bool:
         return False
     if isinstance(a, Plan):
         ta, tb = a.trajectory, b.trajectory
-        return ((a.robot, a.round, a.distress, a.near, a.holds, a.stalled, a.relayed) ==
-                (b.robot, b.round, b.distress, b.near, b.holds, b.stalled, b.relayed)
+        return ((a.robot, a.round, a.distress, a.near, a.holds, a.stalled, a.relayed,
+                 a.revised) ==
+                (b.robot, b.round, b.distress, b.near, b.holds, b.stalled, b.relayed, b.revised)
                 and np.array_equal(ta.breaks, tb.breaks) and np.array_equal(ta.coefs, tb.coefs))
     return a == b
 
@@ -103,7 +104,7 @@ def test_a_plan_too_large_for_one_datagram_is_refused_when_sent():
 
 
 @pytest.mark.parametrize("flags, refused", [(0, False), (1, False), (2, False), (5, False),
-                                            (7, False), (8, True), (128, True)])
+                                            (8, False), (15, False), (16, True), (128, True)])
 def test_a_plan_with_an_undefined_flag_bit_is_refused(flags, refused):
     traj = Trajectory(np.array([0.0, 1.0]), np.zeros((1, 4, 2)))
     good = bytearray(wire.encode(Plan(2, 5, traj), 1, 0.25, INDEX))
@@ -113,5 +114,5 @@ def test_a_plan_with_an_undefined_flag_bit_is_refused(flags, refused):
             wire.decode(bytes(good), IDS)
     else:
         back = wire.decode(bytes(good), IDS)[1]
-        assert (back.distress, back.stalled, back.relayed) == (
-            bool(flags & 1), bool(flags & 2), bool(flags & 4))
+        assert (back.distress, back.stalled, back.relayed, back.revised) == (
+            bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8))

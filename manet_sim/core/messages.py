@@ -54,3 +54,6 @@ class Plan:
     # sent on by a neighbour of ``robot`` that heard nothing from it for a round
     # although it should have (`safe`: it has crashed, docs/safety.md)
     relayed: bool = False
+    # replaces the sender's earlier PLAN of the same round: a neighbour's plan
+    # sent on to it after it decided changed the decision (`safe`, docs/safety.md)
+    revised: bool = False

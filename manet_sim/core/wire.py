@@ -8,7 +8,7 @@ A datagram is a fixed header and a payload, big-endian, packed with
     BEACON  robot u16 | seq i32 | layer i16 | neighbours u16 | has position u8 | x f64 | y f64 |
             heard count i16 | heard u16 each
     SYNC    term i32 | update i32 | precedence i32 | leader u16 | layer i32 | sender u16
-    PLAN    robot u16 | round i32 | flags u8 (1 distress, 2 stalled, 4 relayed) | near i16 |
+    PLAN    robot u16 | round i32 | flags u8 (1 distress, 2 stalled, 4 relayed, 8 revised) | near i16 |
             holds count i16 | holds u16 each |
             segments u16 | breaks f64 (segments + 1) | coefficients f64 (segments x 4 x 2)
 
@@ -131,7 +131,8 @@ def _payload(message, index_of: dict) -> bytes:
     if isinstance(message, Plan):
         traj = message.trajectory
         holds = message.holds
-        flags = int(message.distress) | 2 * int(message.stalled) | 4 * int(message.relayed)
+        flags = int(message.distress) | 2 * int(message.stalled) | 4 * int(message.relayed) | \
+            8 * int(message.revised)
         head = _PLAN.pack(index_of[message.robot], message.round, flags,
                           _index(message.near, index_of))
         held = _ids(holds, index_of)
@@ -179,9 +180,9 @@ def _sync(buf: memoryview, ids: tuple) -> Sync:
 
 def _plan(buf: memoryview, ids: tuple) -> Plan:
     robot, round_, flags, near = _PLAN.unpack_from(buf)
-    if flags > 7:
-        raise WireError(f"PLAN flags {flags}: only 1 (distress), 2 (stalled) and 4 (relayed) "
-                        "are defined")
+    if flags > 15:
+        raise WireError(f"PLAN flags {flags}: only 1 (distress), 2 (stalled), 4 (relayed) "
+                        "and 8 (revised) are defined")
     holds, at = _read_ids(buf, _PLAN.size, ids)
     (m,) = struct.unpack_from("!H", buf, at)
     at += 2
@@ -192,7 +193,7 @@ def _plan(buf: memoryview, ids: tuple) -> Plan:
     if not (np.all(np.isfinite(breaks)) and np.all(np.isfinite(coefs))):
         raise WireError("PLAN trajectory is not finite")
     return Plan(_robot(robot, ids), round_, Trajectory(breaks, coefs), bool(flags & 1),
-                _robot(near, ids), holds, bool(flags & 2), bool(flags & 4))
+                _robot(near, ids), holds, bool(flags & 2), bool(flags & 4), bool(flags & 8))
 
 
 _DECODERS = {1: _beacon, 2: _sync, 3: _plan}

@@ -12,7 +12,9 @@ S = ``wait_fraction`` Tc) runs in four steps:
    radio range (it has crashed, under the model's radio), so that a robot
    that never heard it learns what it coasts on (docs/safety.md, Crash).
 2. It waits until t_k + ``delay_bound`` (so that every mid copy sent at t_k
-   has arrived) and, at most until T_k less ``compute_time``, for the
+   has arrived), sends on the plan of round k - 1 of each neighbour whose
+   mid copy did not come although that plan puts it in range
+   (``_relay_unheard``), and waits, at most until T_k less ``compute_time``, for the
    round-k PLAN of the robot whose range it must keep (its access robot
    under `adaptive`, the first tree's under `fixed-topology`, none under
    `collision-only`) when that robot plans before it (Algorithm 3).
@@ -21,6 +23,8 @@ S = ``wait_fraction`` Tc) runs in four steps:
    waits for the new one's plan instead.
 3. It hands what it holds to ``core.safe_round.decide``.
    After ``compute_time`` it broadcasts the decision as its round-k PLAN.
+   A plan sent on that comes later and puts the decision in danger makes
+   it decide again and broadcast a revised PLAN (``_revise``).
    (In live mode the solve takes real time: a decision ready only after T_k
    is an ``overrun``, and the committed trajectory stays.)
 4. At T_k it switches to the decided trajectory.
@@ -29,6 +33,7 @@ S = ``wait_fraction`` Tc) runs in four steps:
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import simpy
@@ -36,6 +41,7 @@ import simpy
 from ..core.corridor import moves_after
 from ..core.messages import Plan
 from ..core.ordering import Rank, plans_before
+from ..core.separation import canonical
 from ..core.safe_round import THRESHOLD, Neighbour, RoundDecision, RoundInputs, SafeConfig, \
     decide
 from ..core.trajectory import Trajectory, resting
@@ -87,9 +93,7 @@ def team_leash(scenario) -> float:
     radii = sorted(r.params.radius for r in robots)
     rsum = radii[-1] + radii[-2]
     u = max(r.params.max_speed for r in robots)
-    offsets = [r.params.clock_offset for r in robots]
-    drift = max(abs(r.params.clock_drift) for r in robots)
-    skew = (max(offsets) - min(offsets)) + 2 * drift * scenario.time.t_max
+    skew = clock_skew(scenario)
     tc = scenario.time.Tc
     s = scenario.planner.wait_fraction * tc
     leash = (rbar - rsum - u * (2 * s + skew) - THRESHOLD) / 2
@@ -97,6 +101,13 @@ def team_leash(scenario) -> float:
 
 
 MIN_LEASH = 0.05  # m; below this the radio is too short for the guarantee (docs/safety.md)
+
+
+def clock_skew(scenario) -> float:
+    """The most two robots' clocks can be apart during the mission (sigma)."""
+    offsets = [r.params.clock_offset for r in scenario.robots]
+    drift = max(abs(r.params.clock_drift) for r in scenario.robots)
+    return (max(offsets) - min(offsets)) + 2 * drift * scenario.time.t_max
 
 
 class SafeRoundPlanner(TreeView):
@@ -118,6 +129,7 @@ class SafeRoundPlanner(TreeView):
                                  keep_reach=self.cfg.keep_reach)
         self.commit_offset = self.cfg.wait_fraction * self.time.Tc
         self.delay_bound = delay
+        self.skew = clock_skew(scenario)
         self.plans: dict[int, dict[int, Trajectory]] = {}  # robot -> round -> trajectory
         self.latest: dict[int, int] = {}  # robot -> newest round heard
         self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
@@ -137,6 +149,9 @@ class SafeRoundPlanner(TreeView):
         self._resent_at = -np.inf
         self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
         self._gap = np.inf  # from the goal at this round's commit instant
+        self._revised_round: dict[int, int] = {}  # robot -> newest round whose PLAN came revised
+        self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
+        self._window: _Window | None = None  # the round decided and not yet committed
 
     # --- what the robot announces ---------------------------------------------
 
@@ -173,7 +188,12 @@ class SafeRoundPlanner(TreeView):
             return
         self._plan_heard_at[j] = self.env.now
         self.silent.pop(j, None)
-        self._keep(j, msg)
+        if self._relayed_round.get(j) == msg.round:
+            del self._relayed_round[j]
+        if msg.revised:
+            self._revised_round[j] = msg.round
+        if msg.revised or self._revised_round.get(j) != msg.round:
+            self._keep(j, msg)  # a copy of the PLAN a revision replaced is not
         self._answer_if_unheard(msg)
         if self._waiting is not None:
             k, j_wait, event = self._waiting
@@ -199,6 +219,15 @@ class SafeRoundPlanner(TreeView):
         what this robot holds; it says nothing of whether j is in range, so
         it neither counts as hearing j nor is answered."""
         if j == self.agent.index or msg.round < self.latest.get(j, msg.round):
+            return
+        if self.env.now < self.agent.clock.sim_time((msg.round + 1) * self.time.Tc
+                                                     + self.commit_offset):
+            # before the commit instant of the next round: sent on because its
+            # mid copy did not come (_relay_unheard), not because it fell silent
+            if msg.round not in self.plans.get(j, {}):
+                self._keep(j, msg)
+                self._relayed_round[j] = msg.round
+                self._fresh(j, msg.round)
             return
         if msg.round == self.latest.get(j) and self._plan_heard_at.get(j, -np.inf) > \
                 self.env.now - self.time.Tc:
@@ -232,6 +261,93 @@ class SafeRoundPlanner(TreeView):
             self.log.relayed += 1
             self.agent.send(Plan(self.team[j].id, latest, traj, near=self.near_of.get(j),
                                  stalled=self.stalled_of.get(j, False), relayed=True))
+
+    def _relay_unheard(self, k: int, t_start: float, own: Trajectory) -> None:
+        """Once every mid copy of round k can have come, send on the plan of
+        round k - 1 of each neighbour whose mid copy did not come although
+        that plan puts it in radio range when it was due: under the model's
+        radio it crashed after its last PLAN. A robot that was out of range
+        of it then, and never heard it, would plan round k without it; the
+        plan sent on reaches it before its commit instant, and it revises
+        its decision (``_revise``; docs/safety.md, Crash). Under loss it
+        gives that robot a plan it lost. A run without faults relays none."""
+        u = self.agent.spec.params.max_speed
+        for j in sorted(self.plans):
+            traj = self.plans[j].get(k - 1)
+            if traj is None or self.latest.get(j) != k - 1 or \
+                    self._plan_heard_at.get(j, -np.inf) >= t_start - self.skew:
+                continue
+            reach = min(self.agent.spec.params.comm_range, self.team[j].spec.params.comm_range)
+            gap = traj.state(t_start)[0] - own.state(t_start)[0]
+            slack = (u + self.team[j].spec.params.max_speed) * self.skew
+            if float(np.hypot(*gap)) > reach - slack - 1e-6:
+                continue
+            self.log.relayed += 1
+            self.agent.send(Plan(self.team[j].id, k - 1, traj, near=self.near_of.get(j),
+                                 stalled=self.stalled_of.get(j, False), relayed=True))
+
+    def _fresh(self, j: int, round_: int) -> None:
+        """A plan of robot j of ``round_`` came after this robot decided
+        without it: revise the decision before the commit instant."""
+        w = self._window
+        if w is None or w.k - 1 != round_ or j in w.held or w.revising:
+            return
+        w.revising = True
+        self.env.process(self._revise(w))
+
+    def _revise(self, w: "_Window"):
+        """Decide round ``w.k`` again, with the plans that came since, once
+        every plan sent on by _relay_unheard can have come; if the decision
+        changes, broadcast it as a revised PLAN. The lines are computed from
+        the same committed trajectories, and there are only more of them, so
+        the revision keeps every pair the first decision kept
+        (docs/safety.md). Too late to compute before the commit instant: no
+        revision, the first decision stands."""
+        env, agent = self.env, self.agent
+        at = w.t_start + 2 * (self.delay_bound + self.skew + AFTER_DELIVERY)
+        if at > env.now:
+            yield env.timeout(at - env.now)
+        compute = max(self.cfg.compute_time, self.reserve)
+        if self._window is not w or not agent.alive or env.now + compute >= w.t_commit:
+            return
+        if not self._endangered(w):
+            return
+        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access)
+        started = time.perf_counter()
+        decision = decide(inputs)
+        w.seconds += time.perf_counter() - started
+        if self.cfg.compute_time > 0:
+            yield env.timeout(self.cfg.compute_time)
+        if self._window is not w or not agent.alive or env.now >= w.t_commit or \
+                _same(decision.trajectory, w.decision.trajectory):
+            return
+        self.log.revised += 1
+        w.decision = decision
+        if decision.trajectory is w.committed:
+            self._own_near = w.own_near
+        else:
+            self._own_near = None if decision.near is None else self.team[decision.near].id
+        plan = Plan(agent.id, w.k, decision.trajectory, near=self._own_near,
+                    holds=self._holds(inputs), stalled=self._stalled(), revised=True)
+        self._last_plan = plan
+        self._send(plan, max(self.cfg.plan_copies, ANSWER_COPIES))
+
+    def _endangered(self, w: "_Window") -> bool:
+        """The first decision of round ``w.k`` comes within THRESHOLD of the
+        radius sum of a plan of round k - 1 that came after it. Only then is
+        it revised: a neighbour that gets the first PLAN and loses every
+        copy of the revised one would hold a plan the robot does not follow."""
+        me = self.agent.index
+        mine = w.decision.trajectory
+        r_me = self.agent.spec.params.radius
+        for j in sorted(self.plans):
+            theirs = self.plans[j].get(w.k - 1)
+            if theirs is None or j in w.held:
+                continue
+            if canonical(me, j, mine, theirs, r_me, self.team[j].spec.params.radius,
+                         max(mine.t_start, theirs.t_start), THRESHOLD, w.t_commit) is None:
+                return True
+        return False
 
     def _answer_if_unheard(self, msg: Plan) -> None:
         """A neighbour's PLAN says which robots' previous plans it held. If
@@ -361,8 +477,10 @@ class SafeRoundPlanner(TreeView):
         self.round_k = k
         self._round_seq = max(agent.announced_at, default=None)  # the beacon this round ranks on
         own = agent.kinematics.trajectory[me]
+        last = self._last_plan
         mid = Plan(agent.id, k - 1, own, near=self._own_near,  # holds: said with the first copy
-                   stalled=self._last_plan is not None and self._last_plan.stalled)
+                   stalled=last is not None and last.stalled,
+                   revised=last is not None and last.round == k - 1 and last.revised)
         agent.send(mid)  # the mid copy
         if self._last_plan is None or self._last_plan.round < k - 1:
             self._last_plan = mid
@@ -375,6 +493,8 @@ class SafeRoundPlanner(TreeView):
         self._relay_silent(k, t_start, t_commit)  # with the mid copy: it comes as early
         if earliest > env.now:
             yield env.timeout(earliest - env.now)
+        if agent.alive:
+            self._relay_unheard(k, t_start, own)
         waited = 0
         waited_for = []
         while True:  # the routing view may change while it waits: wait for the new one
@@ -413,16 +533,24 @@ class SafeRoundPlanner(TreeView):
             decision = RoundDecision("kept", agent.kinematics.trajectory[me],
                                      avoided=decision.avoided, solves=decision.solves)
         kept = decision.trajectory is agent.kinematics.trajectory[me]
+        window = _Window(k, frozenset(nb.index for nb in inputs.neighbours
+                                      if nb.previous is not None),
+                         t_start, t_commit, access, decision, own, self._own_near, seconds)
         if not kept:
             self._own_near = None if decision.near is None else self.team[decision.near].id
-        holds = tuple(self.team[nb.index].id for nb in inputs.neighbours
-                      if nb.previous is not None)
-        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near, holds=holds,
-                    stalled=self._stalled())
+        plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
+                    holds=self._holds(inputs), stalled=self._stalled())
         self._last_plan = plan
         self._send(plan, self.cfg.plan_copies)
+        self._window = window
+        for j in sorted(self.plans):  # sent on while it decided
+            if k - 1 in self.plans[j] and j not in window.held:
+                self._fresh(j, k - 1)
+                break
         if t_commit > env.now:
             yield env.timeout(t_commit - env.now)
+        self._window = None
+        decision, seconds = window.decision, window.seconds
         if not agent.alive and agent.crash_mode != "coast":
             return
         # announced is committed: a robot that crashed since coasts on this plan
@@ -437,6 +565,13 @@ class SafeRoundPlanner(TreeView):
                         (tuple(waited_for), (access,) if missing else (),
                          decision.avoided + decision.frozen,
                          () if decision.near is None else (decision.near,)))
+
+    def _holds(self, inputs: RoundInputs) -> tuple:
+        """The robots whose previous plans the decision used, heard from
+        them (PLAN.holds): one held only as sent on is still answered."""
+        return tuple(self.team[nb.index].id for nb in inputs.neighbours
+                     if nb.previous is not None
+                     and self._relayed_round.get(nb.index) != inputs.round - 1)
 
     def _heard_since(self, j: int, k: int, t_start: float) -> bool:
         """Robot j was in radio range lately although every copy of its
@@ -490,16 +625,24 @@ class SafeRoundPlanner(TreeView):
             previous = rounds.get(k - 1)
             latest_round = self.latest.get(j)
             latest = rounds.get(latest_round) if latest_round is not None else None
+            # a previous plan held only as sent on (its mid copy did not come
+            # here either) adds its lines where nothing shows the robot near;
+            # where something does, the robot is one whose plan is missing
+            # (blocked, as without it): the relay never frees a robot
+            relayed = previous is not None and self._relayed_round.get(j) == k - 1
+            missing = previous is None or relayed
             expected = j in sensed
-            if not expected and previous is None:
+            if not expected and missing:
                 expected = self._heard_since(j, k, t_start)
-            if not expected and latest is not None and previous is None:
+            if not expected and latest is not None and missing:
                 expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
             relayed_silent = False
-            if not expected and latest is not None and previous is None:
+            if not expected and latest is not None and missing:
                 # a neighbour of it says it fell silent where it should have been
                 # heard (its relay came this round or the last)
                 expected = relayed_silent = self.silent.get(j, -np.inf) >= t_start - self.time.Tc
+            if relayed and expected:
+                previous = None
             neighbours.append(Neighbour(
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
                 (p[j].copy(), v[j].copy()) if j in sensed else None,
@@ -525,3 +668,23 @@ class SafeRoundPlanner(TreeView):
                            params.radius, params.max_speed, params.max_accel,
                            tuple(sorted(neighbours, key=lambda nb: nb.index)), tuple(near),
                            self.config)
+
+
+@dataclass
+class _Window:
+    """A round between its decision and its commit instant, when a plan sent
+    on late may still revise the decision (``SafeRoundPlanner._revise``)."""
+    k: int
+    held: frozenset          # the neighbours whose round-(k - 1) plan the decision used
+    t_start: float
+    t_commit: float
+    access: int | None
+    decision: RoundDecision
+    committed: Trajectory    # the trajectory followed until the commit instant
+    own_near: object         # whom it stays near, before this round's decision
+    seconds: float           # solve time, revisions included
+    revising: bool = False
+
+
+def _same(a: Trajectory, b: Trajectory) -> bool:
+    return a is b or (np.array_equal(a.breaks, b.breaks) and np.array_equal(a.coefs, b.coefs))
