@@ -322,7 +322,7 @@ class PlannerConfig:
         "before it keep clear of it")
     last_access: bool = _profiled(
         "last_access: after missed updates, keep staying near the last access robot while it "
-        "still beacons from a layer")
+        "still beacons from a layer (`safe`: or its PLANs still come)")
     right_hand: float = _profiled(
         "right_hand: `safe` only: pull to the right, at this weight, when a neighbour blocks "
         "the way (the tie-breaking rule of docs/safety.md)", non_negative)

@@ -119,9 +119,14 @@ class TreeView:
         if self.cfg.last_access and r.last_access is not None and not r.is_leader:
             info = self.agent.neighbours.get(r.last_access)
             if (info is not None and info.layer is not None and info.layer < r.n
-                    and self.env.now - info.heard_at <= 2 * self.time.beacon_period):
+                    and self.env.now - self._last_heard(r.last_access, info)
+                    <= 2 * self.time.beacon_period):
                 return self._index_of[r.last_access]
         return None
+
+    def _last_heard(self, robot, info) -> float:
+        """When ``robot`` was last heard: its last beacon."""
+        return info.heard_at
 
 
 class RoundPlanner(TreeView):

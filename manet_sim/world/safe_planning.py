@@ -152,6 +152,7 @@ class SafeRoundPlanner(TreeView):
         self._revised_round: dict[int, int] = {}  # robot -> newest round whose PLAN came revised
         self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
         self._window: _Window | None = None  # the round decided and not yet committed
+        self._mid: Plan | None = None  # the newest mid copy: the plan committed to this round
 
     # --- what the robot announces ---------------------------------------------
 
@@ -194,6 +195,8 @@ class SafeRoundPlanner(TreeView):
             self._revised_round[j] = msg.round
         if msg.revised or self._revised_round.get(j) != msg.round:
             self._keep(j, msg)  # a copy of the PLAN a revision replaced is not
+        if self._window is not None and msg.round == self._window.k - 1:
+            self._fresh(j, msg.round)  # an answer to this round's PLAN
         self._answer_if_unheard(msg)
         if self._waiting is not None:
             k, j_wait, event = self._waiting
@@ -333,10 +336,11 @@ class SafeRoundPlanner(TreeView):
         self._send(plan, max(self.cfg.plan_copies, ANSWER_COPIES))
 
     def _endangered(self, w: "_Window") -> bool:
-        """The first decision of round ``w.k`` comes within THRESHOLD of the
-        radius sum of a plan of round k - 1 that came after it. Only then is
-        it revised: a neighbour that gets the first PLAN and loses every
-        copy of the revised one would hold a plan the robot does not follow."""
+        """The first decision of round ``w.k`` is on the wrong side of a line
+        it would have had to keep to with a plan of round k - 1 that came
+        after it (or no line can be drawn with that plan). Only then is it
+        revised: a neighbour that gets the first PLAN and loses every copy
+        of the revised one would hold a plan the robot does not follow."""
         me = self.agent.index
         mine = w.decision.trajectory
         r_me = self.agent.spec.params.radius
@@ -344,8 +348,9 @@ class SafeRoundPlanner(TreeView):
             theirs = self.plans[j].get(w.k - 1)
             if theirs is None or j in w.held:
                 continue
-            if canonical(me, j, mine, theirs, r_me, self.team[j].spec.params.radius,
-                         max(mine.t_start, theirs.t_start), THRESHOLD, w.t_commit) is None:
+            lines = canonical(me, j, w.committed, theirs, r_me, self.team[j].spec.params.radius,
+                              max(w.committed.t_start, theirs.t_start), THRESHOLD, w.t_commit)
+            if lines is None or any(_crosses(mine, ln, r_me, w.t_commit) for ln in lines):
                 return True
         return False
 
@@ -361,16 +366,24 @@ class SafeRoundPlanner(TreeView):
             return
         if msg.round - 1 > self._last_plan.round:
             return  # nothing of that round to answer with
-        self._answer()
+        mid = self._mid
+        # its round-k decision lacked the plan this robot is committed to until
+        # its commit instant: that one first, so that it can revise (_fresh)
+        self._answer(mid if mid is not None and msg.round == self._last_plan.round ==
+                     mid.round + 1 else None)
 
-    def _answer(self) -> None:
-        """Send the newest plan again, ANSWER_COPIES times, at most once per RESEND_GAP."""
+    def _answer(self, committed: Plan | None = None) -> None:
+        """Send the newest plan again, ANSWER_COPIES times, at most once per
+        RESEND_GAP; first, once, ``committed`` if given."""
         if self._last_plan is None:
             return
         now = self.env.now
         if now - self._resent_at < RESEND_GAP:
             return
         self._resent_at = now
+        if committed is not None:
+            self.log.resent += 1
+            self.agent.send(committed)
         plan = self._last_plan
         self.log.resent += ANSWER_COPIES
         self._send(plan, ANSWER_COPIES)
@@ -397,6 +410,11 @@ class SafeRoundPlanner(TreeView):
         if r.access is not None and r.connected:
             return self._index_of[r.access]
         return self._last_access()
+
+    def _last_heard(self, robot, info) -> float:
+        """When ``robot`` was last heard: its last beacon or PLAN (bursts
+        can take every beacon of a robot whose PLANs still come)."""
+        return max(info.heard_at, self._plan_heard_at.get(self._index_of[robot], -np.inf))
 
     def _plans_before_me(self, j: int) -> bool:
         """Robot j plans before this one (Algorithm 3): compared on both
@@ -482,6 +500,7 @@ class SafeRoundPlanner(TreeView):
                    stalled=last is not None and last.stalled,
                    revised=last is not None and last.round == k - 1 and last.revised)
         agent.send(mid)  # the mid copy
+        self._mid = mid
         if self._last_plan is None or self._last_plan.round < k - 1:
             self._last_plan = mid
         t_commit = agent.clock.sim_time(k * self.time.Tc + self.commit_offset)
@@ -684,6 +703,19 @@ class _Window:
     own_near: object         # whom it stays near, before this round's decision
     seconds: float           # solve time, revisions included
     revising: bool = False
+
+
+def _crosses(traj: Trajectory, line, radius: float, t_from: float) -> bool:
+    """``traj`` leaves its side of ``line`` (n . x >= c + radius) somewhere
+    after ``t_from``, checked at 33 instants of the line's interval (after
+    its end the trajectory rests at its end position)."""
+    lo = max(line.t0, t_from, traj.t_start)
+    hi = line.t1 if np.isfinite(line.t1) else max(lo, traj.t_end)
+    ts = np.linspace(lo, hi, 33) if hi > lo else np.array([lo])
+    x = traj.sample(np.minimum(ts, traj.t_end))[0]
+    tau = ts - line.t0
+    c = line.split[0] + tau * (line.split[1] + tau * (line.split[2] + tau * line.split[3]))
+    return bool(np.any(x @ line.normal < c + radius - 1e-9))
 
 
 def _same(a: Trajectory, b: Trajectory) -> bool:
