@@ -7,6 +7,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import manet_sim
 import manet_sim.world.safe_planning as sp
@@ -208,4 +209,39 @@ def test_a_decision_made_without_a_neighbour_whose_messages_were_lost_is_revised
     # is committed to, and robot 5, whose decision crossed the line it would
     # have had to keep, keeps its trajectory instead
     assert (5, 0, "blocked") in revised
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+
+
+# found by a random search of lossy teams (layout as drawn, so the case arises):
+# robot 5 lost every message of robot 8 for four rounds while in range and
+# not yet sensed, took it for out of range, and drove into it (-0.271 m)
+LONG_BURST = {
+    "name": "long-burst", "leader": 1, "seed": 151, "algorithm": "adaptive",
+    "time": {"t_max": 25.0, "sample_step": 0.01},
+    "radio": {"delay": {"model": "uniform", "low": 0.001, "high": 0.0067869645208932915},
+              "burst": {"p_bad": 0.05, "p_good": 0.25}},
+    "robots": [
+        {"id": 1, "start": [1.029539216928848, 2.2428238326509873],
+         "goal": [1.1361163877701719, 3.720320518322867]},
+        {"id": 2, "start": [4.760969006200654, 3.515230025851825],
+         "goal": [4.832408832057216, 1.2553383451582374]},
+        {"id": 3, "start": [-0.12665390795511136, 3.5466080384211742],
+         "goal": [3.7253640820688463, 5.849889393912642]},
+        {"id": 4, "start": [5.848124248186614, 3.461559928371241],
+         "goal": [2.516175551690487, 5.964786258913399]},
+        {"id": 5, "start": [1.3474243556737286, 1.2919537182707617],
+         "goal": [5.973313628903836, 4.990750792533319]},
+        {"id": 6, "start": [2.2701547210793995, 2.3352764350735553],
+         "goal": [1.2333573072419246, 1.2870649284949427]},
+        {"id": 7, "start": [3.424735809381475, 2.4079621477250104],
+         "goal": [4.919537550536108, 0.07129744879891226]},
+        {"id": 8, "start": [3.4410438784580455, 6.116598194056874],
+         "goal": [3.7326963181365764, 0.052784331514564464]}]}
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "the loss gap of docs/safety.md: robot 5 loses every message of robot 8 for four "
+    "rounds while in range and takes it for out of range"))
+def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_of():
+    s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
