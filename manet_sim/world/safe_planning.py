@@ -715,7 +715,8 @@ def _crosses(traj: Trajectory, line, radius: float, t_from: float) -> bool:
     x = traj.sample(np.minimum(ts, traj.t_end))[0]
     tau = ts - line.t0
     c = line.split[0] + tau * (line.split[1] + tau * (line.split[2] + tau * line.split[3]))
-    return bool(np.any(x @ line.normal < c + radius - 1e-9))
+    side = x[:, 0] * line.normal[0] + x[:, 1] * line.normal[1]  # no BLAS: the same bits anywhere
+    return bool(np.any(side < c + radius - 1e-9))
 
 
 def _same(a: Trajectory, b: Trajectory) -> bool:
