@@ -245,3 +245,34 @@ LONG_BURST = {
 def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_of():
     s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "the loss gap of docs/safety.md: robot 3 never hears robot 2 and plans as if it "
+    "were out of range until its sensors see it"))
+def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
+    # robots 2 and 3 swap head-on past the resting leader; every message of robot 2
+    # to robot 3 is lost (robot 3's to robot 2 come): a loss the models only draw
+    import manet_sim.world.radio as radio
+    original = radio.Radio.transmit
+
+    def transmit(self, sender, message):
+        out = original(self, sender, message)
+        if out is None or sender != 1:  # robot 2
+            return out
+        targets, delays = out
+        keep = [i for i, t in enumerate(targets) if t != 2]  # robot 3
+        if not keep:
+            return None
+        if not isinstance(delays, float):
+            delays = np.asarray(delays)[keep]
+        return [targets[i] for i in keep], delays
+
+    monkeypatch.setattr(radio.Radio, "transmit", transmit)
+    doc = {"name": "dead-link", "leader": 1, "seed": 1, "algorithm": "adaptive",
+           "time": {"t_max": 20.0}, "robot_defaults": {"radius": 0.15},
+           "robots": [{"id": 1, "start": [0.0, 1.0], "goal": [0.0, 1.0]},
+                      {"id": 2, "start": [-2.0, 0.0], "goal": [2.0, 0.0]},
+                      {"id": 3, "start": [2.0, 0.05], "goal": [-2.0, 0.05]}]}
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
