@@ -115,11 +115,10 @@ class RoundLog:
         everything for a round, did not come although they should have been
         heard) and revised (``safe``: decisions changed before the commit
         instant on such a plan)."""
+        sent = {"resent": self.resent, "relayed": self.relayed, "revised": self.revised}
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
-                    "relaxed": 0, "stale_rounds": 0, "max_violation": None,
-                    "resent": self.resent, "relayed": self.relayed,
-                "revised": self.revised}
+                    "relaxed": 0, "stale_rounds": 0, "max_violation": None, **sent}
         ms = np.array([r[7] for r in self.rows])
         return {"solves": len(self.rows),
                 "median_ms": round(float(np.median(ms)), 3),
@@ -127,9 +126,7 @@ class RoundLog:
                 "failures": sum(r[4] != "ok" for r in self.rows),
                 "relaxed": sum(r[4] == "relaxed" for r in self.rows),
                 "stale_rounds": sum(r[6] > 0 for r in self.rows),
-                "max_violation": float(max(r[9] for r in self.rows)),
-                "resent": self.resent, "relayed": self.relayed,
-                "revised": self.revised}
+                "max_violation": float(max(r[9] for r in self.rows)), **sent}
 
 
 @dataclass

@@ -261,9 +261,13 @@ class SafeRoundPlanner(TreeView):
                 continue
             if not self._should_have_heard(j, traj, latest + 1, t_commit, k):
                 continue
-            self.log.relayed += 1
-            self.agent.send(Plan(self.team[j].id, latest, traj, near=self.near_of.get(j),
-                                 stalled=self.stalled_of.get(j, False), relayed=True))
+            self._send_on(j, latest, traj)
+
+    def _send_on(self, j: int, round_: int, traj: Trajectory) -> None:
+        """Relay robot j's plan of ``round_`` as j's own PLAN (flag ``relayed``)."""
+        self.log.relayed += 1
+        self.agent.send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
+                             stalled=self.stalled_of.get(j, False), relayed=True))
 
     def _relay_unheard(self, k: int, t_start: float, own: Trajectory) -> None:
         """Once every mid copy of round k can have come, send on the plan of
@@ -285,9 +289,7 @@ class SafeRoundPlanner(TreeView):
             slack = (u + self.team[j].spec.params.max_speed) * self.skew
             if float(np.hypot(*gap)) > reach - slack - 1e-6:
                 continue
-            self.log.relayed += 1
-            self.agent.send(Plan(self.team[j].id, k - 1, traj, near=self.near_of.get(j),
-                                 stalled=self.stalled_of.get(j, False), relayed=True))
+            self._send_on(j, k - 1, traj)
 
     def _fresh(self, j: int, round_: int) -> None:
         """A plan of robot j of ``round_`` came after this robot decided
