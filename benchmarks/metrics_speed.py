@@ -1,4 +1,4 @@
-"""Comm-failure connectivity per sample: scipy.sparse.csgraph against networkx.
+"""Per-sample graph metrics: scipy.sparse.csgraph against networkx.
 
     python benchmarks/metrics_speed.py [--repeats 3]
 
@@ -8,7 +8,9 @@ from ``scipy.sparse.csgraph``; ``metrics.disconnected_reference`` does the
 same with networkx, as before, and the tests check that both agree. This
 script times both, in this process and alternately (best of ``--repeats``),
 on the 16-robot scenario's trace and on random teams of 64, 256 and 1024
-robots with 200 samples each, and prints the times and the speed-up.
+robots with 200 samples each, and prints the times and the speed-up. It
+does the same for ``checks.layer_stretch`` (one multi-source BFS over all
+samples) against ``checks.layer_stretch_reference`` (networkx, per sample).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import manet_sim
+from manet_sim.checks import layer_stretch, layer_stretch_reference
 from manet_sim.metrics import disconnected, disconnected_reference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,12 +63,18 @@ def main() -> None:
         ROOT / "scenarios" / "paper-16-robots.yaml")).trace
     cases = [("paper-16", base)] + [(f"random N={n}", random_trace(base, n, 200, n))
                                    for n in (64, 256, 1024)]
-    print(f"{'trace':<16} {'samples':>7} {'networkx s':>10} {'csgraph s':>9} {'speed-up':>8}")
-    for name, trace in cases:
-        assert np.array_equal(disconnected(trace), disconnected_reference(trace))
-        slow = best(disconnected_reference, trace, args.repeats)
-        fast = best(disconnected, trace, args.repeats)
-        print(f"{name:<16} {len(trace.t):>7} {slow:>10.3f} {fast:>9.3f} {slow / fast:>7.1f}x")
+    for title, fast_fn, slow_fn, same in (
+            ("comm failure (metrics.disconnected)", disconnected, disconnected_reference,
+             np.array_equal),
+            ("layer stretch (checks.layer_stretch)", layer_stretch, layer_stretch_reference,
+             lambda a, b: a == b)):
+        print(title)
+        print(f"{'trace':<16} {'samples':>7} {'networkx s':>10} {'csgraph s':>9} {'speed-up':>8}")
+        for name, trace in cases:
+            assert same(fast_fn(trace), slow_fn(trace))
+            slow = best(slow_fn, trace, args.repeats)
+            fast = best(fast_fn, trace, args.repeats)
+            print(f"{name:<16} {len(trace.t):>7} {slow:>10.3f} {fast:>9.3f} {slow / fast:>7.1f}x")
 
 
 if __name__ == "__main__":

@@ -15,12 +15,10 @@ import struct
 
 import networkx as nx
 import numpy as np
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from .checks import layer_stretch, unit_disk_graph
-from .core.geometry import in_range
+from .checks import layer_stretch, unit_disk_graph, unit_disk_graphs
 from .trace import NO_ACCESS, NO_LAYER, Trace
 
 LIMIT_SLACK = 1e-4  # relative slack on speeds and accelerations: the planner's check tolerance
@@ -63,31 +61,14 @@ def disconnected(trace: Trace, samples: np.ndarray | None = None) -> np.ndarray:
     """(K', N) bool: robot has no path to the leader in the unit-disk graph of
     the true positions (edges where distance <= min(Rbar_i, Rbar_j)).
 
-    All samples at once: each sample's team is shifted far along x so that
-    one k-d tree finds every sample's links and no link joins two samples,
-    and one ``scipy.sparse.csgraph`` call labels the components of the
-    K' N nodes. ``disconnected_reference`` is the per-sample networkx
-    version the tests compare it with; ``benchmarks/metrics_speed.py``
-    times both."""
+    All samples at once: one ``scipy.sparse.csgraph`` call labels the
+    components of the K' N nodes of ``checks.unit_disk_graphs``.
+    ``disconnected_reference`` is the per-sample networkx version the tests
+    compare it with; ``benchmarks/metrics_speed.py`` times both."""
     samples = np.arange(len(trace.t)) if samples is None else np.asarray(samples)
     n = len(trace.ids)
     k_n = len(samples)
-    pos = trace.pos[samples]  # (K', N, 2)
-    reach = float(trace.comm_range.max()) * (1 + 1e-9)
-    lo, hi = pos[..., 0].min(), pos[..., 0].max()
-    stride = (hi - lo) + 4 * reach + 1.0
-    flat = pos.reshape(-1, 2).copy()
-    flat[:, 0] += np.repeat(np.arange(k_n) * stride, n)
-    pairs = cKDTree(flat).query_pairs(reach, output_type="ndarray")
-    alive = trace.alive[samples].reshape(-1)
-    if len(pairs):
-        a, b = pairs[:, 0], pairs[:, 1]
-        d = pos.reshape(-1, 2)[a] - pos.reshape(-1, 2)[b]
-        keep = in_range(d[:, 0] ** 2 + d[:, 1] ** 2, trace.comm_range[a % n],
-                        trace.comm_range[b % n]) & alive[a] & alive[b]
-        pairs = pairs[keep]
-    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])),
-                       shape=(k_n * n, k_n * n))
+    graph = unit_disk_graphs(trace, samples)
     _, label = connected_components(graph, directed=False)
     label = label.reshape(k_n, n)
     leader = trace.leader[samples].astype(np.intp)
@@ -182,35 +163,58 @@ def _r(x: float | None, digits: int = 6) -> float | None:
     return None if x is None else round(float(x), digits)
 
 
-def _payload(value, h) -> None:
-    """Feed one payload field to the hash, exactly (floats by their bits)."""
+_DOUBLE = struct.Struct("<d").pack
+_HEAD = struct.Struct("<dq").pack
+
+
+def _payload(value, out: list, seen: dict) -> None:
+    """Append one payload field's bytes to ``out``, exactly (floats by their
+    bits); ``seen`` keeps each trajectory's bytes (PLANs are sent again)."""
     if hasattr(value, "breaks") and hasattr(value, "coefs"):  # a Trajectory
-        h.update(np.ascontiguousarray(value.breaks, dtype="<f8").tobytes())
-        h.update(np.ascontiguousarray(value.coefs, dtype="<f8").tobytes())
+        found = seen.get(id(value))
+        if found is None:
+            found = seen[id(value)] = (
+                np.ascontiguousarray(value.breaks, dtype="<f8").tobytes()
+                + np.ascontiguousarray(value.coefs, dtype="<f8").tobytes(), value)
+        out.append(found[0])
     elif isinstance(value, (tuple, list)):
-        h.update(b"(")
+        out.append(b"(")
         for v in value:
-            _payload(v, h)
-        h.update(b")")
+            _payload(v, out, seen)
+        out.append(b")")
     elif isinstance(value, float):
-        h.update(struct.pack("<d", value))
+        out.append(_DOUBLE(value))
     else:
-        h.update(repr(value).encode())
-    h.update(b"|")
+        out.append(repr(value).encode())
+    out.append(b"|")
 
 
 def _hash_log(trace: Trace, payloads: bool) -> str:
+    """SHA-256 of the message log. The bytes of each broadcast are joined
+    first and hashed at once (the same digest as hashing them one by one);
+    a message sent more than once is turned into bytes once."""
     h = hashlib.sha256()
+    names: dict[type, tuple[str, ...]] = {}
+    seen: dict[int, tuple] = {}
+    done: dict[int, tuple] = {}
     for t, src, message, receivers, delays, lost in trace.messages.items():
-        h.update(struct.pack("<dq", t, src))
-        h.update(message.KIND.encode())
-        if payloads:
-            for f in dataclasses.fields(message):
-                _payload(getattr(message, f.name), h)
+        body = done.get(id(message))
+        if body is None:
+            out = [message.KIND.encode()]
+            if payloads:
+                fields = names.get(type(message))
+                if fields is None:
+                    fields = names[type(message)] = tuple(
+                        f.name for f in dataclasses.fields(message))
+                for name in fields:
+                    _payload(getattr(message, name), out, seen)
+            body = done[id(message)] = (b"".join(out), message)
         n = len(receivers)
-        h.update(np.asarray(receivers, dtype="<i8").tobytes())
-        h.update((t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes())
-        h.update(np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())
+        h.update(b"".join((
+            _HEAD(t, src), body[0],
+            np.asarray(receivers, dtype="<i8").tobytes(),
+            (t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes(),
+            np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())))
     return h.hexdigest()
 
 

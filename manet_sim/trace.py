@@ -64,11 +64,18 @@ class MessageLog:
         for t, _, kind, rec, delays, lost in self._records:
             c = out.setdefault(kind, {"sent": 0, "delivered": 0, "lost": 0, "in_flight": 0})
             c["sent"] += 1
-            if len(rec) == 0:
+            n = len(rec)
+            if n == 0:
+                continue
+            if lost is None and np.ndim(delays) == 0:  # the common case, without arrays
+                if t + float(delays) <= t_end:
+                    c["delivered"] += n
+                else:
+                    c["in_flight"] += n
                 continue
             arrive = t + np.broadcast_to(np.asarray(delays, dtype=float), rec.shape)
             ok = np.ones(rec.shape, bool) if lost is None else ~lost
-            c["lost"] += int(len(rec) - ok.sum())
+            c["lost"] += int(n - ok.sum())
             c["delivered"] += int(np.count_nonzero(ok & (arrive <= t_end)))
             c["in_flight"] += int(np.count_nonzero(ok & (arrive > t_end)))
         return dict(sorted(out.items()))

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from manet_sim.checks import layer_stretch, layer_stretch_reference
 from manet_sim.metrics import (
     arrival_times,
     broken_chains,
@@ -97,6 +98,38 @@ def test_connectivity_by_csgraph_is_the_networkx_answer():
     fast, slow = disconnected(tr), disconnected_reference(tr)
     assert np.array_equal(fast, slow)
     assert fast.any() and not fast.all()  # both kinds of answer occur
+
+
+def test_layer_stretch_by_csgraph_is_the_networkx_answer():
+    # random routing states (access chains with loops and dead ends, two
+    # stamps, layers off by a hop or two) over random teams with robots down
+    # and the leader moving: the batched BFS and the per-sample networkx one
+    # give the same summary
+    rng = np.random.default_rng(11)
+    k, n = 80, 20
+    pos = rng.uniform(0, 10, size=(k, n, 2))
+    leader = rng.integers(0, n, k)
+    access = np.full((k, n), NO_ACCESS)
+    layer = np.zeros((k, n), int)
+    for row in range(k):  # a random tree rooted at the leader, then 10 % of links broken
+        order = [int(leader[row])] + [i for i in rng.permutation(n).tolist() if i != leader[row]]
+        for pos_i, i in enumerate(order[1:], 1):
+            access[row, i] = order[rng.integers(0, pos_i)]
+            layer[row, i] = layer[row, access[row, i]] + 1
+        broken = rng.random(n) < 0.1
+        access[row, broken] = rng.integers(-1, n, int(broken.sum()))
+        access[row, leader[row]] = NO_ACCESS
+    layer = layer + rng.integers(-1, 3, size=(k, n))
+    tr = make_trace(np.arange(k) * 0.1, pos, goal=np.zeros((n, 2)), layer=layer, access=access)
+    tr.comm_range[:] = rng.uniform(2.0, 3.5, n)
+    tr.alive[:] = rng.random((k, n)) > 0.1
+    tr.leader[:] = leader
+    tr.stamp[:] = rng.integers(0, 2, size=(k, n, 1)) * np.array([1, 0, 0])
+    fast, slow = layer_stretch(tr), layer_stretch_reference(tr)
+    assert fast == slow
+    assert fast["compared"] > 50 and 0 < fast["stretched_pct"] < 100  # both kinds occur
+    samples = np.arange(10, 50, 3)
+    assert layer_stretch(tr, samples) == layer_stretch_reference(tr, samples)
 
 
 def test_min_distance_pair_and_collisions():
