@@ -39,6 +39,9 @@ TUNED = {k: v for k, v in PROFILE_DEFAULTS["tuned"].items() if v != PROFILE_DEFA
 # sweep compares with 0.
 COURTESY = "courtesy_weight"
 COURTESY_SWEEP = ROOT / "scenarios" / "sweeps" / "courtesy.yaml"
+# The `safe` profile's own tie-breaking rules (docs/safety.md, Liveness): each
+# switched off alone in `safe`.
+SAFE_RULES = ("right_hand", "keep_reach", "lane")
 
 
 def courtesy_on() -> float:
@@ -61,6 +64,9 @@ def planners() -> dict[str, tuple[str, dict]]:
     out[f"with {COURTESY}"] = ("paper", {**tuned, COURTESY: courtesy_on()})
     out["paper"] = ("paper", {**PROFILE_DEFAULTS["paper"], COURTESY: 0.0})
     out["safe"] = ("safe", {**PROFILE_DEFAULTS["safe"], COURTESY: 0.0})
+    for name in SAFE_RULES:
+        out[f"safe without {name}"] = ("safe", {**PROFILE_DEFAULTS["safe"], COURTESY: 0.0,
+                                                name: off(PROFILE_DEFAULTS["safe"][name])})
     return out
 
 
@@ -231,7 +237,7 @@ def page(results: dict, labels: list[str]) -> str:
     ] + header(["planner", "what the addition is for"])
     tuned = {name: results[(name, "adaptive", "tuned")] for name in SCENARIOS}
     planner_values = planners()
-    for label in labels:
+    for label in [x for x in labels if not x.startswith("safe without ")]:
         if label.startswith(("without ", "with ")):
             key = label.split(" ", 1)[1]
             how, value = label.split(" ")[0], planner_values[label][1][key]
@@ -242,6 +248,19 @@ def page(results: dict, labels: list[str]) -> str:
             row = [f"**{label}**", "reference"]
         for name in SCENARIOS:
             row += cells(results[(name, "adaptive", label)], tuned[name])
+        lines.append("| " + " | ".join(row) + " |")
+    lines += ["", "## The `safe` profile's own rules, one at a time, `adaptive`", "",
+              *textwrap.wrap(
+                  "Each row switches one of the tie-breaking rules of [safety.md](safety.md) "
+                  "(Liveness) off in the `safe` profile. Travel time in brackets: the "
+                  "difference from `safe`.", 90, break_on_hyphens=False), ""]
+    lines += header(["planner", "what the rule is for"])
+    safe = {name: results[(name, "adaptive", "safe")] for name in SCENARIOS}
+    for key in SAFE_RULES:
+        row = [f"without `{key}` (safe: {str(PROFILE_DEFAULTS['safe'][key]).lower()})",
+               purpose(key)]
+        for name in SCENARIOS:
+            row += cells(results[(name, "adaptive", f"safe without {key}")], safe[name])
         lines.append("| " + " | ".join(row) + " |")
     same = unchanged(results)
     lines += ["", *textwrap.wrap(handover_finding(results), 90, break_on_hyphens=False), "",

@@ -305,3 +305,47 @@ def test_an_arrived_robot_may_keep_a_link_near_the_edge_of_reach_but_not_past_it
     pb = Problem(0.0, here, np.zeros(2), np.zeros(2), here, 2.0, 8, 1.0, 1.0, R, leash=1.1,
                  near=((moving, 3.0),), keep_reach=True)
     assert not solve(pb).ok
+
+
+LANE_CONFIG = dataclasses.replace(CONFIG, lane=1.6)
+
+
+def crowd(count: int, with_goals: bool = True):
+    """Robot 0 at (-1.5, 0) bound for (1.5, 0), and ``count`` of the three
+    others of a circle swap of four at rest: every straight run crosses the
+    centre at the same time."""
+    places = [(0.0, -1.5), (1.5, 0.0), (0.0, 1.5)][:count]
+    return tuple(Neighbour(i + 1, R, 3.0, resting(p, 0.0), resting(p, 0.0), 0, True,
+                           goal=-np.array(p) if with_goals else None)
+                 for i, p in enumerate(places))
+
+
+def lane_round(neighbours, config=LANE_CONFIG, lane=0.0):
+    start = np.array([-1.5, 0.0])
+    return decide(RoundInputs(0, 1, 0.25, resting(start, 0.0), np.array([1.5, 0.0]), R, 1.0,
+                              1.0, neighbours, (), config, start, lane))
+
+
+def test_a_robot_whose_way_meets_three_others_keeps_right_along_a_lane():
+    d = lane_round(crowd(3))
+    straight = lane_round(crowd(3), config=CONFIG)  # lane off
+    assert d.status == "ok" and d.lane == pytest.approx(1.6 / 4 * 3)
+    assert straight.lane == 0.0
+    end, end_straight = d.trajectory.end_position, straight.trajectory.end_position
+    assert abs(end_straight[1]) < 1e-6  # by symmetry, straight on
+    assert end[1] < -0.05 and end[0] > -1.3  # to the right of +x, and on along its way
+
+
+def test_two_meetings_or_neighbours_that_do_not_say_their_goal_leave_the_way_straight():
+    straight = lane_round(crowd(3), config=CONFIG).trajectory
+    for neighbours in (crowd(2), crowd(3, with_goals=False)):
+        d = lane_round(neighbours)
+        assert d.lane == 0.0
+        assert np.array_equal(d.trajectory.coefs, lane_round(neighbours, config=CONFIG)
+                              .trajectory.coefs)
+    assert abs(straight.end_position[1]) < 1e-6
+
+
+def test_a_lane_once_taken_is_kept_when_the_meetings_are_over():
+    d = lane_round(crowd(3, with_goals=False), lane=0.8)
+    assert d.lane == 0.8 and d.trajectory.end_position[1] < -0.02

@@ -59,3 +59,24 @@ def test_no_two_robots_ever_touch(doc):
     gaps = np.hypot(*(pos[:, i] - pos[:, j]).transpose(2, 0, 1)) - 2 * RADIUS
     assert gaps.min() >= 0.0, f"robots {i[gaps.min(0).argmin()] + 1} and " \
                               f"{j[gaps.min(0).argmin()] + 1} overlap by {-gaps.min():.4f} m"
+
+
+def _circle(n: int, **planner) -> dict:
+    return {"name": f"circle-{n}", "leader": 1, "seed": 0, "algorithm": "adaptive",
+            "time": {"t_max": 40.0},
+            "robots": {"generate": "circle-swap", "count": n, "spacing": 1.5},
+            "planner": planner}
+
+
+def test_the_six_robot_circle_swap_arrives_within_one_and_a_half_times_direct():
+    # the textbook symmetric meeting of issue 13: with lanes every robot
+    # arrives and the team takes at most 1.5 x the direct travel time;
+    # straight ways meet in a ring at the centre and take longer
+    direct = manet_sim.simulate(manet_sim.load_scenario(
+        {**_circle(6), "algorithm": "direct"})).summary["travel_time_s"]
+    lanes = manet_sim.simulate(manet_sim.load_scenario(_circle(6))).summary
+    straight = manet_sim.simulate(manet_sim.load_scenario(_circle(6, lane=0.0))).summary
+    assert lanes["collisions"] == 0 and straight["collisions"] == 0
+    assert all(r["arrival_s"] is not None for r in lanes["robots"])
+    assert lanes["travel_time_s"] <= 1.5 * direct
+    assert straight["travel_time_s"] > 1.5 * direct

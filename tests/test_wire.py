@@ -38,7 +38,7 @@ beacons = st.builds(Beacon, robot, i32, st.none() | st.integers(0, 32767),
 syncs = st.builds(Sync, i32, i32, i32, robot, i32, robot)
 plans = st.builds(Plan, robot, i32, trajectories(), st.booleans(), st.none() | robot,
                   st.none() | st.lists(robot, max_size=len(IDS)).map(tuple), st.booleans(),
-                  st.booleans(), st.booleans())
+                  st.booleans(), st.booleans(), st.none() | st.tuples(finite, finite))
 
 
 def same(a, b) -> bool:
@@ -47,8 +47,9 @@ def same(a, b) -> bool:
     if isinstance(a, Plan):
         ta, tb = a.trajectory, b.trajectory
         return ((a.robot, a.round, a.distress, a.near, a.holds, a.stalled, a.relayed,
-                 a.revised) ==
-                (b.robot, b.round, b.distress, b.near, b.holds, b.stalled, b.relayed, b.revised)
+                 a.revised, a.goal) ==
+                (b.robot, b.round, b.distress, b.near, b.holds, b.stalled, b.relayed, b.revised,
+                 b.goal)
                 and np.array_equal(ta.breaks, tb.breaks) and np.array_equal(ta.coefs, tb.coefs))
     return a == b
 
@@ -103,8 +104,10 @@ def test_a_plan_too_large_for_one_datagram_is_refused_when_sent():
         wire.encode(Plan(1, 0, traj), 0, 0.0, INDEX)
 
 
+# 16 says a goal follows the trajectory: set on a PLAN without one, the payload is short
 @pytest.mark.parametrize("flags, refused", [(0, False), (1, False), (2, False), (5, False),
-                                            (8, False), (15, False), (16, True), (128, True)])
+                                            (8, False), (15, False), (16, True), (32, True),
+                                            (128, True)])
 def test_a_plan_with_an_undefined_flag_bit_is_refused(flags, refused):
     traj = Trajectory(np.array([0.0, 1.0]), np.zeros((1, 4, 2)))
     good = bytearray(wire.encode(Plan(2, 5, traj), 1, 0.25, INDEX))
@@ -116,3 +119,13 @@ def test_a_plan_with_an_undefined_flag_bit_is_refused(flags, refused):
         back = wire.decode(bytes(good), IDS)[1]
         assert (back.distress, back.stalled, back.relayed, back.revised) == (
             bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8))
+
+
+def test_a_plan_carries_its_goal_and_a_non_finite_goal_is_refused():
+    traj = Trajectory(np.array([0.0, 1.0]), np.zeros((1, 4, 2)))
+    data = wire.encode(Plan(2, 5, traj, goal=(3.25, -1.5)), 1, 0.25, INDEX)
+    assert len(data) == len(wire.encode(Plan(2, 5, traj), 1, 0.25, INDEX)) + 16
+    assert wire.decode(data, IDS)[1].goal == (3.25, -1.5)
+    bad = data[:-8] + struct.pack("!d", float("nan"))
+    with pytest.raises(wire.WireError):
+        wire.decode(bad, IDS)

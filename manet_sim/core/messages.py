@@ -57,3 +57,6 @@ class Plan:
     # replaces the sender's earlier PLAN of the same round: a neighbour's plan
     # sent on to it after it decided changed the decision (`safe`, docs/safety.md)
     revised: bool = False
+    # where the sender is going (`safe` with planner.lane: robots whose straight
+    # runs would meet keep right, docs/safety.md); None: not said
+    goal: tuple[float, float] | None = None

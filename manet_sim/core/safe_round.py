@@ -36,6 +36,11 @@ from .trajectory import Trajectory, resting
 
 Status = Literal["ok", "relaxed", "kept", "blocked"]
 RELAY_GAIN = 1e-3  # m^2 of cost a relay must save over the access robot
+LANE_GAP = 0.3      # m beyond R_i + R_j: two straight runs that come this close meet
+LANE_MEETINGS = 3   # neighbours whose straight runs meet this robot's before it takes a lane
+LANE_STEPS = 4      # the lane's offset is planner.lane / LANE_STEPS per such neighbour
+LANE_AHEAD = 1.5    # m: the point of the lane aimed at lies this far on along the way
+LANE_FADE = 0.3     # share of the way over which the offset grows (and, at the end, shrinks)
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
 
 
@@ -54,6 +59,7 @@ class SafeConfig:
     round_period: float = 0.5  # s, Tc
     goal_tolerance: float = 0.05  # m: arrived within this of the goal
     keep_reach: bool = True  # an arrived robot may keep a link near the reach (corridor)
+    lane: float = 0.0        # m; the most a robot's lane moves right of its way (0: off; _lane)
 
 
 @dataclass(frozen=True)
@@ -73,6 +79,7 @@ class Neighbour:
     max_speed: float = 1.0
     relayed_silent: bool = False  # expected only because a neighbour of it relayed its plan
     #                               (it fell silent where that neighbour should hear it)
+    goal: np.ndarray | None = None  # where it is going, if its PLANs say (planner.lane)
 
 
 @dataclass(frozen=True)
@@ -88,6 +95,8 @@ class RoundInputs:
     neighbours: tuple[Neighbour, ...]
     near: tuple = ()              # ((robot, Trajectory, reach), ...): options, the preferred first
     config: SafeConfig | None = None
+    start: np.ndarray | None = None  # where the robot set out from (its lane's first point)
+    lane: float = 0.0             # m; the lane's offset of earlier rounds (it never shrinks)
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,7 @@ class RoundDecision:
     solves: int = 0
     slack: float = 0.0
     rows: int = 0
+    lane: float = 0.0             # m; the lane's offset this round (the next round's ``lane``)
 
 
 def _could_meet(own_start: np.ndarray, leash: float, other: Trajectory, t: float,
@@ -139,6 +149,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
     t0 = inp.t_commit
     own = inp.committed
     p0, v0, a0 = own.state(t0)
+    lane = _lane(inp, p0, t0)
     families, avoided, frozen, blocked, unseparable = [], [], [], [], []
     blocking_ahead = []  # the trajectories kept clear of (_aim looks where they are at t0)
     clear_of = []  # (neighbour, the trajectory to keep clear of, the list it counts in)
@@ -181,9 +192,10 @@ def decide(inp: RoundInputs) -> RoundDecision:
         blocking_ahead.append(other)
     if blocked or unseparable:
         return RoundDecision("blocked", own, avoided=tuple(avoided), frozen=tuple(frozen),
-                             blocked_by=tuple(blocked), unseparable=tuple(unseparable))
+                             blocked_by=tuple(blocked), unseparable=tuple(unseparable),
+                             lane=lane)
 
-    target, bias = _aim(inp, p0, t0, blocking_ahead)
+    target, bias = _aim(inp, p0, t0, blocking_ahead, lane)
     base = Problem(t0, p0, v0, a0, target, cfg.horizon, cfg.knots, inp.max_speed, inp.max_accel,
                    inp.radius, leash=cfg.leash, lines=tuple(families), margin=cfg.margin,
                    progress=cfg.progress, bias=bias,
@@ -203,7 +215,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
             best = (sol, robot)
     if best is not None:
         return RoundDecision("ok", best[0].trajectory, near=best[1], avoided=tuple(avoided),
-                             frozen=tuple(frozen), solves=solves, rows=rows)
+                             frozen=tuple(frozen), solves=solves, rows=rows, lane=lane)
     if cfg.relaxed and inp.near:
         robot, traj, reach = inp.near[0]
         sol = solve(_with(base, near=((traj, reach),), soft_near=True))
@@ -211,13 +223,14 @@ def decide(inp: RoundInputs) -> RoundDecision:
         rows += sol.rows
         if sol.ok:
             return RoundDecision("relaxed", sol.trajectory, near=robot, avoided=tuple(avoided),
-                                 frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows)
+                                 frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows,
+                                 lane=lane)
     return RoundDecision("kept", own, avoided=tuple(avoided), frozen=tuple(frozen),
-                         solves=solves, rows=rows)
+                         solves=solves, rows=rows, lane=lane)
 
 
 def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
-         ahead: list[Trajectory]) -> tuple[np.ndarray, np.ndarray]:
+         ahead: list[Trajectory], lane: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Where the cost aims, and the right-hand pull.
 
     The aim is the goal, or a point at most ``carrot`` along the way to it
@@ -230,7 +243,9 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
       ``yield_gap`` of, ahead of it or beside it, aims only a little way
       ahead: it gives way, the other passes, and the separating line turns;
     * a robot with a neighbour ahead on its way pulls to its right, so two
-      robots meeting head-on both step aside the same way.
+      robots meeting head-on both step aside the same way;
+    * a robot with a lane (``_lane``) aims, at the same distance, at the
+      point of its lane ``LANE_AHEAD`` on along its way.
     """
     cfg = inp.config
     where: dict[int, np.ndarray] = {}
@@ -266,7 +281,73 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
             if 1e-9 < d < min(1.5, dist) and ahead_of_me > 0.5 * d:
                 bias = cfg.right_hand * 2 * min(dist, cfg.carrot) * np.array([head[1], -head[0]])
                 break
+    if lane > 0 and inp.start is not None:
+        point = _lane_point(np.asarray(inp.start, float), goal, p0, lane)
+        if point is not None:
+            way = point - p0
+            norm = float(np.hypot(*way))
+            if norm > 1e-9:
+                return p0 + carrot * way / norm, bias
     return p0 + carrot * head, bias
+
+
+def _lane(inp: RoundInputs, p0: np.ndarray, t0: float) -> float:
+    """The offset of this robot's lane: 0 until the straight runs of at
+    least ``LANE_MEETINGS`` neighbours meet its own, then ``planner.lane``
+    / ``LANE_STEPS`` per such neighbour, at most ``planner.lane``, and never
+    less than in an earlier round (``inp.lane``).
+
+    A straight run goes from where the committed trajectory has the robot
+    at t0 to its goal at its top speed (a neighbour's goal is in its PLANs);
+    two meet when they come within R_i + R_j + ``LANE_GAP`` at the same
+    instant. Several robots that all make for one place (a circle swap, a
+    grid flip) then keep right along lanes that pass each other, and form a
+    roundabout, where straight ways would meet in a ring at the centre (docs/safety.md).
+    A pair that merely crosses keeps its straight way."""
+    cap = inp.config.lane
+    if cap <= 0:
+        return 0.0
+    goal = np.asarray(inp.goal, float)
+    runs = [(nb, nb.previous if nb.previous is not None else nb.latest)
+            for nb in inp.neighbours if nb.goal is not None]
+    runs = [(nb, traj) for nb, traj in runs if traj is not None]
+    d0 = float(np.hypot(*(goal - p0)))
+    if len(runs) < LANE_MEETINGS or d0 < 1e-9:
+        return inp.lane
+    q0 = np.array([traj.state(t0)[0] for _, traj in runs])              # (K, 2)
+    way = np.array([nb.goal for nb, _ in runs], float) - q0
+    e0 = np.hypot(way[:, 0], way[:, 1])
+    speed = np.array([nb.max_speed for nb, _ in runs])
+    reach = np.array([inp.radius + nb.radius + LANE_GAP for nb, _ in runs])
+    t_end = max(d0 / inp.max_speed, float((e0 / speed).max()))
+    ts = np.linspace(0.0, t_end, 41)
+    mine = p0[None, :] + np.minimum(ts * inp.max_speed, d0)[:, None] * ((goal - p0) / d0)
+    unit = way / np.where(e0 > 1e-9, e0, 1.0)[:, None]
+    along = np.minimum(ts[None, :] * speed[:, None], e0[:, None])         # (K, S)
+    gap = q0[:, None, :] + along[:, :, None] * unit[:, None, :] - mine[None, :, :]
+    meets = int((np.hypot(gap[..., 0], gap[..., 1]).min(axis=1) < reach).sum())
+    if meets < LANE_MEETINGS:
+        return inp.lane
+    return max(inp.lane, min(cap, cap / LANE_STEPS * meets))
+
+
+def _lane_point(start: np.ndarray, goal: np.ndarray, p0: np.ndarray,
+                offset: float) -> np.ndarray | None:
+    """The point ``LANE_AHEAD`` on along the lane from where the robot is:
+    the line from its start to its goal, moved ``offset`` to its right over
+    the middle of the way and back to it over the first and last
+    ``LANE_FADE`` of it; None within 0.5 m of the end (the goal then)."""
+    length = float(np.hypot(*(goal - start)))
+    if length < 1e-9:
+        return None
+    u = (goal - start) / length
+    s = float((p0[0] - start[0]) * u[0] + (p0[1] - start[1]) * u[1])
+    if s > length - 0.5:
+        return None
+    s_aim = min(max(s, 0.0) + LANE_AHEAD, length)
+    grow = max(min(1.0, s_aim / (LANE_FADE * length), (length - s_aim) / (LANE_FADE * length)),
+               0.0)
+    return start + s_aim * u + offset * grow * np.array([u[1], -u[0]])
 
 
 def _with(pb: Problem, **changes) -> Problem:

@@ -41,6 +41,7 @@ TYPES = {Beacon: 1, Sync: 2, Plan: 3}
 _BEACON = struct.Struct("!HihHBdd")
 _SYNC = struct.Struct("!iiiHiH")
 _PLAN = struct.Struct("!HiBh")  # then the holds: count i16 and ids
+_GOAL = struct.Struct("!dd")  # a PLAN's goal, last, when flag 16 is set
 _NONE = -1
 
 
@@ -132,14 +133,15 @@ def _payload(message, index_of: dict) -> bytes:
         traj = message.trajectory
         holds = message.holds
         flags = int(message.distress) | 2 * int(message.stalled) | 4 * int(message.relayed) | \
-            8 * int(message.revised)
+            8 * int(message.revised) | 16 * int(message.goal is not None)
         head = _PLAN.pack(index_of[message.robot], message.round, flags,
                           _index(message.near, index_of))
         held = _ids(holds, index_of)
         m = len(traj.coefs)
         body = struct.pack("!H", m) + np.asarray(traj.breaks, ">f8").tobytes() + \
             np.asarray(traj.coefs, ">f8").tobytes()
-        return head + held + body
+        goal = b"" if message.goal is None else _GOAL.pack(*message.goal)
+        return head + held + body + goal
     raise TypeError(f"no wire format for {type(message).__name__}")
 
 
@@ -180,20 +182,25 @@ def _sync(buf: memoryview, ids: tuple) -> Sync:
 
 def _plan(buf: memoryview, ids: tuple) -> Plan:
     robot, round_, flags, near = _PLAN.unpack_from(buf)
-    if flags > 15:
-        raise WireError(f"PLAN flags {flags}: only 1 (distress), 2 (stalled), 4 (relayed) "
-                        "and 8 (revised) are defined")
+    if flags > 31:
+        raise WireError(f"PLAN flags {flags}: only 1 (distress), 2 (stalled), 4 (relayed), "
+                        "8 (revised) and 16 (goal) are defined")
     holds, at = _read_ids(buf, _PLAN.size, ids)
     (m,) = struct.unpack_from("!H", buf, at)
     at += 2
-    if m < 1 or len(buf) != at + 8 * (m + 1) + 64 * m:
+    goal_at = at + 8 * (m + 1) + 64 * m
+    if m < 1 or len(buf) != goal_at + (_GOAL.size if flags & 16 else 0):
         raise WireError(f"PLAN of {m} segments does not fill its {len(buf)} bytes")
     breaks = np.frombuffer(buf, ">f8", m + 1, at).astype(float)
     coefs = np.frombuffer(buf, ">f8", 8 * m, at + 8 * (m + 1)).astype(float).reshape(m, 4, 2)
     if not (np.all(np.isfinite(breaks)) and np.all(np.isfinite(coefs))):
         raise WireError("PLAN trajectory is not finite")
+    goal = _GOAL.unpack_from(buf, goal_at) if flags & 16 else None
+    if goal is not None and not all(np.isfinite(goal)):
+        raise WireError("PLAN goal is not finite")
     return Plan(_robot(robot, ids), round_, Trajectory(breaks, coefs), bool(flags & 1),
-                _robot(near, ids), holds, bool(flags & 2), bool(flags & 4), bool(flags & 8))
+                _robot(near, ids), holds, bool(flags & 2), bool(flags & 4), bool(flags & 8),
+                goal)
 
 
 _DECODERS = {1: _beacon, 2: _sync, 3: _plan}

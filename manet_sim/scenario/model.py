@@ -257,16 +257,16 @@ PROFILE_DEFAULTS = {
     "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
-              "keep_reach": False},
+              "keep_reach": False, "lane": 0.0},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
               "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
-              "keep_reach": False},
+              "keep_reach": False, "lane": 0.0},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
-             "keep_reach": True},
+             "keep_reach": True, "lane": 1.6},
 }
 
 
@@ -331,6 +331,11 @@ class PlannerConfig:
         "it is in radio reach of a resting robot it stays near, though closer to the edge "
         "than the 2 cm a plan keeps (never closer than 1 mm), so that it stays a relay "
         "others can use (docs/model.md)")
+    lane: float = _profiled(
+        "lane: m; `safe` only: a robot whose straight run to its goal meets those of three "
+        "or more neighbours aims along a lane, its start-to-goal line moved up to this far "
+        "to its right, so that crowds making for one place pass on the right (0: off; "
+        "docs/safety.md). Its PLANs then carry its goal", non_negative)
     leash: float = key(
         "m; `safe` only: how far a plan may take a robot from where it starts; 0: the largest "
         "value for which docs/safety.md's guarantee holds for this team", 0.0,

@@ -126,7 +126,7 @@ class SafeRoundPlanner(TreeView):
                                  progress=self.cfg.progress_weight,
                                  frozen_after=self.cfg.frozen_after, round_period=self.time.Tc,
                                  goal_tolerance=scenario.goal_tolerance,
-                                 keep_reach=self.cfg.keep_reach)
+                                 keep_reach=self.cfg.keep_reach, lane=self.cfg.lane)
         self.commit_offset = self.cfg.wait_fraction * self.time.Tc
         self.delay_bound = delay
         self.skew = clock_skew(scenario)
@@ -153,6 +153,10 @@ class SafeRoundPlanner(TreeView):
         self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
         self._window: _Window | None = None  # the round decided and not yet committed
         self._mid: Plan | None = None  # the newest mid copy: the plan committed to this round
+        # planner.lane: PLANs say where the robot is going, and the lane's offset so far
+        self._goal = tuple(float(x) for x in agent.spec.goal) if self.config.lane > 0 else None
+        self.goal_of: dict[int, np.ndarray] = {}  # robot -> its goal, as its PLANs say
+        self._lane = 0.0
 
     # --- what the robot announces ---------------------------------------------
 
@@ -160,7 +164,7 @@ class SafeRoundPlanner(TreeView):
         """The committed trajectory before the first round: at rest at the start."""
         me = self.agent.index
         traj = self.agent.kinematics.trajectory[me]
-        self._last_plan = Plan(self.agent.id, k - 1, traj)
+        self._last_plan = Plan(self.agent.id, k - 1, traj, goal=self._goal)
         self.agent.send(self._last_plan)
 
     # --- the radio ---------------------------------------------------------------
@@ -209,6 +213,8 @@ class SafeRoundPlanner(TreeView):
         and what its newest plan says."""
         rounds = self.plans.setdefault(j, {})
         rounds[msg.round] = msg.trajectory
+        if msg.goal is not None:
+            self.goal_of[j] = np.asarray(msg.goal, float)
         if len(rounds) > KEEP_ROUNDS:
             del rounds[min(rounds)]
         if msg.round >= self.latest.get(j, msg.round):
@@ -266,8 +272,10 @@ class SafeRoundPlanner(TreeView):
     def _send_on(self, j: int, round_: int, traj: Trajectory) -> None:
         """Relay robot j's plan of ``round_`` as j's own PLAN (flag ``relayed``)."""
         self.log.relayed += 1
+        goal = self.goal_of.get(j)
         self.agent.send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
-                             stalled=self.stalled_of.get(j, False), relayed=True))
+                             stalled=self.stalled_of.get(j, False), relayed=True,
+                             goal=None if goal is None else (float(goal[0]), float(goal[1]))))
 
     def _relay_unheard(self, k: int, t_start: float, own: Trajectory) -> None:
         """Once every mid copy of round k can have come, send on the plan of
@@ -320,6 +328,7 @@ class SafeRoundPlanner(TreeView):
         inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access)
         started = time.perf_counter()
         decision = decide(inputs)
+        self._lane = max(self._lane, decision.lane)
         w.seconds += time.perf_counter() - started
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
@@ -333,7 +342,8 @@ class SafeRoundPlanner(TreeView):
         else:
             self._own_near = None if decision.near is None else self.team[decision.near].id
         plan = Plan(agent.id, w.k, decision.trajectory, near=self._own_near,
-                    holds=self._holds(inputs), stalled=self._stalled(), revised=True)
+                    holds=self._holds(inputs), stalled=self._stalled(), revised=True,
+                    goal=self._goal)
         self._last_plan = plan
         self._send(plan, max(self.cfg.plan_copies, ANSWER_COPIES))
 
@@ -500,7 +510,8 @@ class SafeRoundPlanner(TreeView):
         last = self._last_plan
         mid = Plan(agent.id, k - 1, own, near=self._own_near,  # holds: said with the first copy
                    stalled=last is not None and last.stalled,
-                   revised=last is not None and last.round == k - 1 and last.revised)
+                   revised=last is not None and last.round == k - 1 and last.revised,
+                   goal=self._goal)
         agent.send(mid)  # the mid copy
         self._mid = mid
         if self._last_plan is None or self._last_plan.round < k - 1:
@@ -542,6 +553,7 @@ class SafeRoundPlanner(TreeView):
         inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
         decision = decide(inputs)
+        self._lane = max(self._lane, decision.lane)
         seconds = time.perf_counter() - started
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
@@ -560,7 +572,7 @@ class SafeRoundPlanner(TreeView):
         if not kept:
             self._own_near = None if decision.near is None else self.team[decision.near].id
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
-                    holds=self._holds(inputs), stalled=self._stalled())
+                    holds=self._holds(inputs), stalled=self._stalled(), goal=self._goal)
         self._last_plan = plan
         self._send(plan, self.cfg.plan_copies)
         self._window = window
@@ -668,7 +680,7 @@ class SafeRoundPlanner(TreeView):
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
                 (p[j].copy(), v[j].copy()) if j in sensed else None,
                 previous is None or self._plans_before_me(j),  # read only with a plan
-                other.max_speed, relayed_silent))
+                other.max_speed, relayed_silent, self.goal_of.get(j)))
         near = []
         relayed_from = agent.router.known_relays()  # a relay deeper than this robot: _relays
         if access is not None:
@@ -688,7 +700,7 @@ class SafeRoundPlanner(TreeView):
         return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
                            params.radius, params.max_speed, params.max_accel,
                            tuple(sorted(neighbours, key=lambda nb: nb.index)), tuple(near),
-                           self.config)
+                           self.config, np.asarray(agent.spec.start, float), self._lane)
 
 
 @dataclass
