@@ -41,6 +41,7 @@ LANE_MEETINGS = 3   # neighbours whose straight runs meet this robot's before it
 LANE_STEPS = 4      # the lane's offset is planner.lane / LANE_STEPS per such neighbour
 LANE_AHEAD = 1.5    # m: the point of the lane aimed at lies this far on along the way
 LANE_FADE = 0.3     # share of the way over which the offset grows (and, at the end, shrinks)
+LANE_END = 0.5      # m: within this of the end of its way a robot makes for its goal
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
 
 
@@ -295,7 +296,8 @@ def _lane(inp: RoundInputs, p0: np.ndarray, t0: float) -> float:
     """The offset of this robot's lane: 0 until the straight runs of at
     least ``LANE_MEETINGS`` neighbours meet its own, then ``planner.lane``
     / ``LANE_STEPS`` per such neighbour, at most ``planner.lane``, and never
-    less than in an earlier round (``inp.lane``).
+    less than in an earlier round (``inp.lane``). Within ``LANE_END`` of its
+    goal a robot takes no new lane (it follows none there).
 
     A straight run goes from where the committed trajectory has the robot
     at t0 to its goal at its top speed (a neighbour's goal is in its PLANs);
@@ -307,12 +309,16 @@ def _lane(inp: RoundInputs, p0: np.ndarray, t0: float) -> float:
     cap = inp.config.lane
     if cap <= 0:
         return 0.0
+    if inp.lane >= cap:
+        return inp.lane  # as far right as it goes
     goal = np.asarray(inp.goal, float)
+    d0 = float(np.hypot(goal[0] - p0[0], goal[1] - p0[1]))
+    if d0 < LANE_END or len(inp.neighbours) < LANE_MEETINGS:
+        return inp.lane  # near the end of its way a lane is not followed (_lane_point)
     runs = [(nb, nb.previous if nb.previous is not None else nb.latest)
             for nb in inp.neighbours if nb.goal is not None]
     runs = [(nb, traj) for nb, traj in runs if traj is not None]
-    d0 = float(np.hypot(*(goal - p0)))
-    if len(runs) < LANE_MEETINGS or d0 < 1e-9:
+    if len(runs) < LANE_MEETINGS:
         return inp.lane
     q0 = np.array([traj.state(t0)[0] for _, traj in runs])              # (K, 2)
     way = np.array([nb.goal for nb, _ in runs], float) - q0
@@ -336,13 +342,13 @@ def _lane_point(start: np.ndarray, goal: np.ndarray, p0: np.ndarray,
     """The point ``LANE_AHEAD`` on along the lane from where the robot is:
     the line from its start to its goal, moved ``offset`` to its right over
     the middle of the way and back to it over the first and last
-    ``LANE_FADE`` of it; None within 0.5 m of the end (the goal then)."""
+    ``LANE_FADE`` of it; None within ``LANE_END`` of the end (the goal then)."""
     length = float(np.hypot(*(goal - start)))
     if length < 1e-9:
         return None
     u = (goal - start) / length
     s = float((p0[0] - start[0]) * u[0] + (p0[1] - start[1]) * u[1])
-    if s > length - 0.5:
+    if s > length - LANE_END:
         return None
     s_aim = min(max(s, 0.0) + LANE_AHEAD, length)
     grow = max(min(1.0, s_aim / (LANE_FADE * length), (length - s_aim) / (LANE_FADE * length)),
