@@ -80,3 +80,15 @@ def test_braking_from_a_crawl_too_slow_to_register_is_a_rest():
     p, v, a = tr.state(4.0)
     assert tr.t_end == pytest.approx(5.0) and np.allclose(v, [0.3, 0.4])
     assert np.allclose(tr.state(6.0)[0], [0.6, 0.8])  # 1 m along the heading
+
+
+def test_position_is_the_position_of_state_bit_for_bit():
+    # before the start, on every piece, at each break and after the end
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        m = int(rng.integers(1, 9))
+        traj = Trajectory(np.cumsum(rng.uniform(0.1, 1.0, m + 1)) - 1.0,
+                          rng.normal(size=(m, 4, 2)))
+        for t in np.concatenate([rng.uniform(-2.0, 10.0, 5), traj.breaks]):
+            p = traj.state(float(t))[0]
+            assert traj.position(float(t)) == (p[0], p[1])

@@ -320,7 +320,7 @@ def _lane(inp: RoundInputs, p0: np.ndarray, t0: float) -> float:
     runs = [(nb, traj) for nb, traj in runs if traj is not None]
     if len(runs) < LANE_MEETINGS:
         return inp.lane
-    q0 = np.array([traj.state(t0)[0] for _, traj in runs])              # (K, 2)
+    q0 = np.array([traj.position(t0) for _, traj in runs])              # (K, 2)
     way = np.array([nb.goal for nb, _ in runs], float) - q0
     e0 = np.hypot(way[:, 0], way[:, 1])
     speed = np.array([nb.max_speed for nb, _ in runs])

@@ -107,6 +107,20 @@ class Trajectory:
         i = max(int(np.searchsorted(self.breaks, t, side="right")) - 1, 0)
         return self._eval(i, t)
 
+    def position(self, t: float) -> tuple[float, float]:
+        """``state(t)``'s position as two floats (the same bits), without
+        the arrays."""
+        breaks = self.breaks
+        if t < breaks[0]:
+            x, y = self.coefs[0, 0].tolist()
+            return x, y
+        last = len(self.coefs) - 1
+        i = last if t >= breaks[-1] else max(int(breaks.searchsorted(t, side="right")) - 1, 0)
+        (c0x, c0y), (c1x, c1y), (c2x, c2y), (c3x, c3y) = self.coefs[i].tolist()
+        tau = float(breaks[-1] if t >= breaks[-1] else t) - float(breaks[i])
+        return (c0x + tau * (c1x + tau * (c2x + tau * c3x)),
+                c0y + tau * (c1y + tau * (c2y + tau * c3y)))
+
     def sample(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised state at every time in ``ts``: three (K, 2) arrays."""
         ts = np.asarray(ts, dtype=float)
