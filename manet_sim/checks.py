@@ -105,32 +105,22 @@ def access_forest_problems(access: np.ndarray, layer: np.ndarray, leader: int) -
 
 
 def chain_walk(access: np.ndarray, stamp: np.ndarray, leader: int):
-    """Follow every robot's access chain at once.
+    """Follow every robot's access chain at once (``chain_walk_many`` of
+    one instant).
 
     ``stamp``: (N, 3) routing stamps (term, update, precedence). Returns
     (reaches, hops, settled): whether the chain ends at the leader, its number
     of hops, and whether every robot on it holds the leader's stamp. A chain
     that loops never reaches the leader.
     """
-    n = len(access)
-    same = np.all(stamp == stamp[leader], axis=1)
-    cur = np.arange(n)
-    hops = np.zeros(n, dtype=np.int64)
-    settled = same.copy()
-    for _ in range(n):
-        moving = (cur != leader) & (cur != NO_ACCESS)
-        if not moving.any():
-            break
-        cur = np.where(moving, access[np.where(moving, cur, 0)], cur)
-        hops += moving
-        settled &= (cur != NO_ACCESS) & same[np.where(cur == NO_ACCESS, 0, cur)]
-    reaches = cur == leader
-    return reaches, hops, settled & reaches
+    reaches, hops, settled = chain_walk_many(np.asarray(access)[None], np.asarray(stamp)[None],
+                                             np.array([leader], dtype=np.intp))
+    return reaches[0], hops[0], settled[0]
 
 
 def chain_walk_many(access: np.ndarray, stamp: np.ndarray, leader: np.ndarray):
     """``chain_walk`` of K instants at once: ``access`` (K, N), ``stamp``
-    (K, N, 3), ``leader`` (K,); each result (K, N), row by row the same."""
+    (K, N, 3), ``leader`` (K,); each result (K, N)."""
     k_n, n = access.shape
     rows = np.arange(k_n)[:, None]
     lead = leader[:, None]

@@ -169,14 +169,14 @@ _HEAD = struct.Struct("<dq").pack
 
 def _payload(value, out: list, seen: dict) -> None:
     """Append one payload field's bytes to ``out``, exactly (floats by their
-    bits); ``seen`` keeps each trajectory's bytes (PLANs are sent again)."""
+    bits); ``seen`` keeps each trajectory's bytes by id (PLANs are sent
+    again; the trace holds every trajectory, so no id is reused meanwhile)."""
     if hasattr(value, "breaks") and hasattr(value, "coefs"):  # a Trajectory
         found = seen.get(id(value))
         if found is None:
-            found = seen[id(value)] = (
-                np.ascontiguousarray(value.breaks, dtype="<f8").tobytes()
-                + np.ascontiguousarray(value.coefs, dtype="<f8").tobytes(), value)
-        out.append(found[0])
+            found = seen[id(value)] = (np.ascontiguousarray(value.breaks, dtype="<f8").tobytes()
+                                       + np.ascontiguousarray(value.coefs, dtype="<f8").tobytes())
+        out.append(found)
     elif isinstance(value, (tuple, list)):
         out.append(b"(")
         for v in value:
@@ -195,8 +195,8 @@ def _hash_log(trace: Trace, payloads: bool) -> str:
     a message sent more than once is turned into bytes once."""
     h = hashlib.sha256()
     names: dict[type, tuple[str, ...]] = {}
-    seen: dict[int, tuple] = {}
-    done: dict[int, tuple] = {}
+    seen: dict[int, bytes] = {}
+    done: dict[int, bytes] = {}  # by message id: the trace holds every message
     for t, src, message, receivers, delays, lost in trace.messages.items():
         body = done.get(id(message))
         if body is None:
@@ -208,10 +208,10 @@ def _hash_log(trace: Trace, payloads: bool) -> str:
                         f.name for f in dataclasses.fields(message))
                 for name in fields:
                     _payload(getattr(message, name), out, seen)
-            body = done[id(message)] = (b"".join(out), message)
+            body = done[id(message)] = b"".join(out)
         n = len(receivers)
         h.update(b"".join((
-            _HEAD(t, src), body[0],
+            _HEAD(t, src), body,
             np.asarray(receivers, dtype="<i8").tobytes(),
             (t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes(),
             np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())))

@@ -80,7 +80,7 @@ class Neighbour:
     max_speed: float = 1.0
     relayed_silent: bool = False  # expected only because a neighbour of it relayed its plan
     #                               (it fell silent where that neighbour should hear it)
-    goal: np.ndarray | None = None  # where it is going, if its PLANs say (planner.lane)
+    goal: tuple | None = None     # (x, y) where it is going, if its PLANs say (planner.lane)
 
 
 @dataclass(frozen=True)

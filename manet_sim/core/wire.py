@@ -8,9 +8,10 @@ A datagram is a fixed header and a payload, big-endian, packed with
     BEACON  robot u16 | seq i32 | layer i16 | neighbours u16 | has position u8 | x f64 | y f64 |
             heard count i16 | heard u16 each
     SYNC    term i32 | update i32 | precedence i32 | leader u16 | layer i32 | sender u16
-    PLAN    robot u16 | round i32 | flags u8 (1 distress, 2 stalled, 4 relayed, 8 revised) | near i16 |
-            holds count i16 | holds u16 each |
-            segments u16 | breaks f64 (segments + 1) | coefficients f64 (segments x 4 x 2)
+    PLAN    robot u16 | round i32 | flags u8 (1 distress, 2 stalled, 4 relayed, 8 revised,
+            16 goal) | near i16 | holds count i16 | holds u16 each |
+            segments u16 | breaks f64 (segments + 1) | coefficients f64 (segments x 4 x 2) |
+            with flag 16: goal x f64 | y f64
 
 Robots are named by their index in the scenario's team (which every robot
 knows), -1 standing for "none". ``t_send`` is the sender's clock reading in

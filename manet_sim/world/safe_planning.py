@@ -155,7 +155,7 @@ class SafeRoundPlanner(TreeView):
         self._mid: Plan | None = None  # the newest mid copy: the plan committed to this round
         # planner.lane: PLANs say where the robot is going, and the lane's offset so far
         self._goal = tuple(float(x) for x in agent.spec.goal) if self.config.lane > 0 else None
-        self.goal_of: dict[int, np.ndarray] = {}  # robot -> its goal, as its PLANs say
+        self.goal_of: dict[int, tuple] = {}  # robot -> its goal, as its PLANs say
         self._lane = 0.0
 
     # --- what the robot announces ---------------------------------------------
@@ -214,7 +214,7 @@ class SafeRoundPlanner(TreeView):
         rounds = self.plans.setdefault(j, {})
         rounds[msg.round] = msg.trajectory
         if msg.goal is not None:
-            self.goal_of[j] = np.asarray(msg.goal, float)
+            self.goal_of[j] = msg.goal
         if len(rounds) > KEEP_ROUNDS:
             del rounds[min(rounds)]
         if msg.round >= self.latest.get(j, msg.round):
@@ -272,10 +272,9 @@ class SafeRoundPlanner(TreeView):
     def _send_on(self, j: int, round_: int, traj: Trajectory) -> None:
         """Relay robot j's plan of ``round_`` as j's own PLAN (flag ``relayed``)."""
         self.log.relayed += 1
-        goal = self.goal_of.get(j)
         self.agent.send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
                              stalled=self.stalled_of.get(j, False), relayed=True,
-                             goal=None if goal is None else (float(goal[0]), float(goal[1]))))
+                             goal=self.goal_of.get(j)))
 
     def _relay_unheard(self, k: int, t_start: float, own: Trajectory) -> None:
         """Once every mid copy of round k can have come, send on the plan of
@@ -328,7 +327,7 @@ class SafeRoundPlanner(TreeView):
         inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access)
         started = time.perf_counter()
         decision = decide(inputs)
-        self._lane = max(self._lane, decision.lane)
+        self._lane = decision.lane  # never less than it was (_lane)
         w.seconds += time.perf_counter() - started
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
@@ -553,7 +552,7 @@ class SafeRoundPlanner(TreeView):
         inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
         decision = decide(inputs)
-        self._lane = max(self._lane, decision.lane)
+        self._lane = decision.lane  # never less than it was (_lane)
         seconds = time.perf_counter() - started
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
