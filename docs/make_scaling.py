@@ -1,11 +1,14 @@
-"""Write docs/scaling.md from a fresh run of benchmarks/scaling.py.
+"""Write docs/scaling.md from fresh runs of benchmarks/scaling.py and
+benchmarks/planner_solve.py.
 
     python docs/make_scaling.py [--seconds 10] [--route-seconds 10]
 
 Runs the scaling benchmark (planning at N = 4, 16, 64, 256, routing alone at
 N = 1024 and 4096, whole runs of the shipped paper-16 and team-32 scenarios,
-a 256-robot mission to the end, the growth exponent and the N = 64 profile) and puts its output, with the
-command and the machine, on the page.
+a 256-robot mission to the end, the growth exponent and the N = 64 profile),
+then the solve-time benchmark (both planner paths on the same situations,
+and the QP solvers side by side), and puts their output, with the commands
+and the machine, on the page.
 """
 
 from __future__ import annotations
@@ -30,6 +33,10 @@ def main() -> None:
     shown = "python benchmarks/scaling.py " + " ".join(cmd[2:])
     print("$", shown, flush=True)
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    solve_cmd = [sys.executable, str(ROOT / "benchmarks" / "planner_solve.py")]
+    solve_shown = "python benchmarks/planner_solve.py"
+    print("$", solve_shown, flush=True)
+    solve_out = subprocess.run(solve_cmd, capture_output=True, text=True, check=True).stdout
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     page = ROOT / "docs" / "scaling.md"
     page.write_text(
@@ -43,8 +50,17 @@ def main() -> None:
         "and `scenarios/team-32.yaml` at least 20x and 5x real time, and a 256-robot "
         "crossing-columns mission without a collision in under 10 minutes and 8 GB."
         f"\n\nMachine: {machine}. Command: `{shown}`.\n\n"
-        f"```\n{out.rstrip()}\n```\n", encoding="utf-8")
+        f"```\n{out.rstrip()}\n```\n\n"
+        "## Solve times\n\n"
+        "One planning problem at a time, on both paths: SLSQP for the `paper` profile and "
+        "the QP for `safe`, on the same situations, then the QP solvers on the safe path's "
+        "own QPs ([benchmarks/README.md](../benchmarks/README.md#planner_solvepy)). "
+        "Issue 14's targets at knots 4 and 3 neighbours: median at most 0.5 ms, p99 at most "
+        "5 ms, at least 99.5 % feasible, and at least 10x faster than the SLSQP path."
+        f"\n\nCommand: `{solve_shown}`.\n\n"
+        f"```\n{solve_out.rstrip()}\n```\n", encoding="utf-8")
     print(out)
+    print(solve_out)
     print(f"wrote {page.relative_to(ROOT)}")
 
 

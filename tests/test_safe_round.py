@@ -349,3 +349,26 @@ def test_two_meetings_or_neighbours_that_do_not_say_their_goal_leave_the_way_str
 def test_a_lane_once_taken_is_kept_when_the_meetings_are_over():
     d = lane_round(crowd(3, with_goals=False), lane=0.8)
     assert d.lane == 0.8 and d.trajectory.end_position[1] < -0.02
+
+
+def test_line_rows_the_leash_implies_are_left_out_and_change_no_plan(monkeypatch):
+    # a robot on its way with neighbours near and far: the far ones' lines
+    # give rows that no plan within the leash can break (docs/safety.md)
+    from manet_sim.core import corridor
+    rng = np.random.default_rng(11)
+    own = solve(Problem(0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.array([4.0, 0.0]), 2.0, 8,
+                        1.0, 1.0, R, leash=1.1)).trajectory  # committed: ends at rest
+    others = [resting([0.8, 0.45], 0.0), direct_trajectory([-1.0, -0.6], [3.0, -0.6], 1.0, 1.0)]
+    others += [resting([float(x), 2.8], 0.0) for x in rng.uniform(-1, 3, 3)]
+    lines = tuple(canonical(0, i + 1, own, traj, R, R, 0.0, 1e-3, needed_from=0.5)
+                  for i, traj in enumerate(others))
+    problems = [Problem(0.5, *own.state(0.5), np.asarray(goal, float), 2.0, 8, 1.0, 1.0, R,
+                        leash=1.1, lines=lines) for goal in ([4.0, 0.0], [0.0, 3.0], [1.0, -3.0])]
+    trimmed = [solve(pb) for pb in problems]
+    monkeypatch.setattr(corridor, "_leash_slack", lambda st: np.inf)  # nothing is implied
+    whole = [solve(pb) for pb in problems]
+    for a, b in zip(trimmed, whole):
+        assert a.ok and b.ok
+        assert a.rows < b.rows - 50  # the far robots' rows went
+        ts = np.linspace(0.5, 2.5, 201)
+        assert np.abs(a.trajectory.sample(ts)[0] - b.trajectory.sample(ts)[0]).max() <= 1e-5

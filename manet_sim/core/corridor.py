@@ -37,7 +37,7 @@ import numpy as np
 from .bezier import mul, piece_map, piece_maps, polygon_normals
 from .bspline import BASIS, initial_points
 from .memo import IdentityMemo
-from .separation import locals_at, sorted_unique
+from .separation import Family, locals_at, sorted_unique
 from .trajectory import Trajectory
 
 SIDES = 16          # of the polygons inscribed in the speed, acceleration and range discs
@@ -80,7 +80,7 @@ class Problem:
     max_accel: float
     radius: float
     leash: float = np.inf
-    lines: tuple = ()          # tuple of tuple[Line, ...]: one family per robot kept clear of
+    lines: tuple = ()          # per robot kept clear of, its lines (a separation.Family or Lines)
     near: tuple = ()           # ((Trajectory, reach m), ...): stay within reach of these
     soft_near: bool = False
     margin: float = 1e-3       # m, kept from every separating line
@@ -280,14 +280,17 @@ class _Rows:
 
 def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> None:
     """The plan on its side of every separating line, with ``margin``."""
-    lines = [ln for family in pb.lines for ln in family if ln.t1 > max(ln.t0, pb.t0)]
-    if not lines:
+    if not pb.lines:
         return
-    count = len(lines)
-    t0s = np.fromiter((ln.t0 for ln in lines), float, count)
-    t1s = np.fromiter((ln.t1 for ln in lines), float, count)
-    normal = np.array([ln.normal for ln in lines])
-    split = np.array([ln.split for ln in lines])
+    families = [Family.of(family) for family in pb.lines]
+    t0s = np.concatenate([f.t0 for f in families])
+    t1s = np.concatenate([f.t1 for f in families])
+    live = t1s > np.maximum(t0s, pb.t0)
+    if not live.any():
+        return
+    t0s, t1s = t0s[live], t1s[live]
+    normal = np.concatenate([f.normal for f in families])[live]
+    split = np.concatenate([f.split for f in families])[live]
     li, j, d, dt = _line_pieces(pb, st.h, t0s, t1s)
     t_end = pb.t0 + pb.horizon
     past = np.flatnonzero(t1s > t_end)  # lines still in force when the plan rests at its end
@@ -307,7 +310,15 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         nx, ny = n[:, None, 0, None], n[:, None, 1, None]
         x = np.concatenate([-nx * w, -ny * w], axis=2)
         rhs = o[..., 0] * n[:, None, 0] + o[..., 1] * n[:, None, 1] - (c + pb.radius + pb.margin)
-        rows.add(x.reshape(-1, 2 * st.nfree), rhs.reshape(-1), first=True)
+        x, rhs = x.reshape(-1, 2 * st.nfree), rhs.reshape(-1)
+        if np.isfinite(pb.leash):
+            # as in _near_rows: a row that no point within the leash of p0
+            # can break is implied
+            reach = pb.leash + _leash_slack(st)
+            least = (n[:, 0] * pb.position[0] + n[:, 1] * pb.position[1])[:, None] - reach
+            need = (least < c + pb.radius + pb.margin).reshape(-1)
+            x, rhs = x[need], rhs[need]
+        rows.add(x, rhs, first=True)
     if len(past):  # at rest at the end point from t_end on
         c = split[past, 0].copy()
         if len(k):

@@ -188,7 +188,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
         if found is None:
             unseparable.append(nb.index)
             continue
-        families.append(tuple(found))
+        families.append(found)
         kind.append(nb.index)
         blocking_ahead.append(other)
     if blocked or unseparable:

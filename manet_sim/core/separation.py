@@ -43,6 +43,36 @@ class Line(NamedTuple):
     split: np.ndarray    # (4,) power coefficients of c(t)
 
 
+class Family:
+    """A robot's lines against one neighbour in order of ``t0``, kept as the
+    arrays the QP's rows are built from; it iterates, indexes and counts as
+    a sequence of ``Line``. Shared: callers must not change it."""
+
+    __slots__ = ("t0", "t1", "normal", "split")
+
+    def __init__(self, t0: np.ndarray, t1: np.ndarray, normal: np.ndarray, split: np.ndarray):
+        self.t0, self.t1, self.normal, self.split = t0, t1, normal, split
+
+    @classmethod
+    def of(cls, lines) -> "Family":
+        """The family of a sequence of ``Line`` (or a family itself)."""
+        if isinstance(lines, Family):
+            return lines
+        lines = list(lines)
+        return cls(np.array([ln.t0 for ln in lines], float), np.array([ln.t1 for ln in lines], float),
+                   np.array([ln.normal for ln in lines], float).reshape(-1, 2),
+                   np.array([ln.split for ln in lines], float).reshape(-1, 4))
+
+    def __len__(self) -> int:
+        return len(self.t0)
+
+    def __getitem__(self, k: int) -> Line:
+        return Line(float(self.t0[k]), float(self.t1[k]), self.normal[k], self.split[k])
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self.t0)))
+
+
 def locals_at(traj: Trajectory, ts: np.ndarray) -> np.ndarray:
     """The power coefficients (4, 2) of ``traj`` on the piece starting at each time in ``ts``: (P, 4, 2) power
     coefficients of ``traj`` in time since each t (rest outside it)."""
@@ -97,15 +127,15 @@ _MEMO = IdentityMemo()
 
 
 def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
-          threshold: float, needed_from: float = -np.inf) -> list[Line] | None:
+          threshold: float, needed_from: float = -np.inf) -> Family | None:
     """``_lines``, remembered (``core.memo``): the two robots of a pair ask
     for the same lines from the same two committed trajectories. Callers
-    must not change the list returned."""
+    must not change the family returned."""
     found = _sides((a, b, r_a, r_b, start, threshold, needed_from))
     return None if found is None else found[0]
 
 
-def _sides(request: tuple) -> tuple[list[Line], list[Line]] | None:
+def _sides(request: tuple) -> tuple[Family, Family] | None:
     """The lines of ``request`` (the arguments of ``lines``) for a, and the
     same lines turned to b's side, remembered."""
     a, b, *key = request
@@ -131,7 +161,7 @@ def prefetch(requests: list[tuple]) -> None:
 
 
 def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
-           threshold: float, needed_from: float = -np.inf) -> list[Line] | None:
+           threshold: float, needed_from: float = -np.inf) -> Family | None:
     """Robot a's lines against robot b from ``start`` on, or None when on
     some interval the committed pair comes closer than r_a + r_b + threshold
     even after MAX_SPLITS halvings (then neither robot may switch).
@@ -145,7 +175,7 @@ def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
     return None if found is None else found[0]
 
 
-def _lines_many(requests: list[tuple]) -> list[tuple[list[Line], list[Line]] | None]:
+def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     """``_lines`` of each request (its arguments), and the same lines turned
     to b's side (``canonical``), with the array work of all of them done at
     once: each number comes from the same operations on the same operands as
@@ -175,23 +205,36 @@ def _lines_many(requests: list[tuple]) -> list[tuple[list[Line], list[Line]] | N
     split = (both[:, :, 0] * n[:, None, 0] + both[:, :, 1] * n[:, None, 1]) * 0.5
     split[:, 0] += np.repeat([0.5 * (r_b - r_a) for _, _, r_a, r_b, _, _, _ in requests], counts)
     split[last, 1:] = 0.0
-    found: list[tuple[list[Line], list[Line]] | None] = []
+    found: list[tuple[Family, Family] | None] = []
     first = 0
-    as_lists = ts.tolist(), ends.tolist(), dist.tolist(), need.tolist()
+    separate = dist >= need
+    n_b, split_b = -n, -split
     for (a, b, r_a, r_b, _, _, needed_from), stop in zip(requests, last.tolist()):
-        found.append(_assemble(a, b, r_a, r_b, *as_lists, n, split, -n, -split, first, stop,
-                               needed_from))
+        if not separate[stop]:
+            found.append(None)
+        else:
+            rows = slice(first, stop + 1)
+            keep = ends[rows] > needed_from
+            if separate[rows][keep].all():  # as a rule: every interval taken whole
+                sel = np.flatnonzero(keep) + first
+                t0s, t1s = ts[sel], ends[sel]
+                found.append((Family(t0s, t1s, n[sel], split[sel]),
+                              Family(t0s, t1s, n_b[sel], split_b[sel])))
+            else:
+                found.append(_assemble(a, b, r_a, r_b, ts.tolist(), ends.tolist(),
+                                       dist.tolist(), need.tolist(), n, split, n_b, split_b,
+                                       first, stop, needed_from))
         first = stop + 1
     return found
 
 
 def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, first: int,
-              stop: int, needed_from: float) -> tuple[list[Line], list[Line]] | None:
+              stop: int, needed_from: float) -> tuple[Family, Family] | None:
     """One request's lines from the batch's rows first..stop (``ts``,
-    ``ends``, ``dist`` and ``need`` as lists), for a and for b: b's side
-    of a's line n . x >= c + r_a is n . x <= c - r_b, that is
-    (-n) . x >= (-c) + r_b, the same form with the normal and split negated
-    (``n_b``, ``split_b``)."""
+    ``ends``, ``dist`` and ``need`` as lists) when some interval must be
+    halved, for a and for b: b's side of a's line n . x >= c + r_a is
+    n . x <= c - r_b, that is (-n) . x >= (-c) + r_b, the same form with the
+    normal and split negated (``n_b``, ``split_b``)."""
     if dist[stop] < need[stop]:
         return None
     out: list[Line] = []
@@ -210,7 +253,7 @@ def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, firs
         out_b += [Line(ln.t0, ln.t1, -ln.normal, -ln.split) for ln in halves]
     out.sort(key=lambda ln: ln.t0)
     out_b.sort(key=lambda ln: ln.t0)
-    return out, out_b
+    return Family.of(out), Family.of(out_b)
 
 
 def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
@@ -241,7 +284,7 @@ def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
 
 def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
               r_other: float, start: float, threshold: float,
-              needed_from: float = -np.inf) -> list[Line] | None:
+              needed_from: float = -np.inf) -> Family | None:
     """``lines`` for robot ``me`` against ``other``, always computed with the
     lower index first so that both robots get the same numbers, then turned
     to ``me``'s side."""
