@@ -24,13 +24,21 @@ def neighbour_lists(points: np.ndarray, comm_range: float) -> list[list[int]]:
     return out
 
 
-def bare_flood(nbrs: list[list[int]], floods: int, period: float, delay: float) -> tuple[int, float]:
-    """Run the floods; return (deliveries, wall seconds)."""
+def bare_flood(nbrs: list[list[int]], floods: int, period: float, delay: float,
+               spread: float = 0.0, seed: int = 0) -> tuple[int, float]:
+    """Run the floods; return (deliveries, wall seconds). With ``spread``,
+    each delivery has its own delay, uniform on [delay, delay + spread]
+    (one draw per broadcast for all its receivers)."""
     env = simpy.Environment()
     seen = [-1] * len(nbrs)
     count = 0
+    rng = np.random.default_rng(seed)
 
     def broadcast(i, f):
+        if spread > 0:
+            for j, d in zip(nbrs[i], rng.uniform(delay, delay + spread, len(nbrs[i])).tolist()):
+                env.timeout(d, (j, f)).callbacks.append(deliver)
+            return
         for j in nbrs[i]:
             env.timeout(delay, (j, f)).callbacks.append(deliver)
 

@@ -5,7 +5,10 @@ flood it hears. The bare baseline does the same on precomputed neighbour
 lists with one timeout plus callback per delivery and nothing else; the
 project's radio checks ranges at send time, draws delays and records every
 broadcast in the message log. Both run in this process, alternately, and the
-best of several repeats is kept.
+best of several repeats is kept. Each layout runs twice: with one delay for
+every delivery (``constant``), and with a delay per receiver, uniform on
+2-20 ms (``uniform``), where every delivery is an event of its own on both
+sides.
 
     python benchmarks/radio_throughput.py [--repeats 3] [--quick]
 """
@@ -22,12 +25,13 @@ import simpy
 from baseline import bare_flood, neighbour_lists
 
 from manet_sim.core.trajectory import resting
-from manet_sim.scenario.model import ConstantDelay
+from manet_sim.scenario.model import ConstantDelay, UniformDelay
 from manet_sim.trace import MessageLog
 from manet_sim.world.kinematics import Kinematics
 from manet_sim.world.radio import Radio
 
 DELAY = 0.002
+SPREAD = 0.018  # s: per-receiver delays are uniform on [DELAY, DELAY + SPREAD]
 TARGET_DELIVERIES = 400_000
 
 
@@ -46,18 +50,19 @@ def layout(kind: str, n: int) -> tuple[np.ndarray, float]:
     return np.c_[idx % side, idx // side].astype(float), 1.05  # 4-neighbour grid
 
 
-def bare_run(points, rng, floods) -> tuple[int, float]:
-    return bare_flood(neighbour_lists(points, rng), floods, 1.0, DELAY)
+def bare_run(points, rng, floods, spread: float = 0.0) -> tuple[int, float]:
+    return bare_flood(neighbour_lists(points, rng), floods, 1.0, DELAY, spread)
 
 
-def radio_flood(points, rng, floods) -> tuple[int, float]:
+def radio_flood(points, rng, floods, spread: float = 0.0) -> tuple[int, float]:
     env = simpy.Environment()
     n = len(points)
     kin = Kinematics(env, n)
     for i, p in enumerate(points):
         kin.follow(i, resting(p))
     log = MessageLog()
-    radio = Radio(env, kin, np.full(n, rng), ConstantDelay(DELAY), 0.0, 0, log)
+    delay = UniformDelay(DELAY, DELAY + spread) if spread > 0 else ConstantDelay(DELAY)
+    radio = Radio(env, kin, np.full(n, rng), delay, 0.0, 0, log)
     seen = [-1] * n
     count = 0
 
@@ -91,22 +96,24 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="N = 16 and 100 only")
     args = parser.parse_args()
     sizes = (16, 100) if args.quick else (16, 100, 500)
-    print(f"{'layout':<18} {'N':>5} {'deliv/flood':>11} {'bare deliv/s':>13} "
+    print(f"{'layout':<18} {'delays':<8} {'N':>5} {'deliv/flood':>11} {'bare deliv/s':>13} "
           f"{'radio deliv/s':>14} {'ratio':>6}")
     for kind in ("everyone-in-range", "sparse-grid"):
-        for n in sizes:
-            points, rng = layout(kind, n)
-            per_flood = sum(len(x) for x in neighbour_lists(points, rng))
-            floods = max(1, TARGET_DELIVERIES // per_flood)
-            bare, ours = [], []
-            for _ in range(args.repeats):
-                c_b, t_b = bare_run(points, rng, floods)
-                c_r, t_r = radio_flood(points, rng, floods)
-                assert c_b == c_r == per_flood * floods, (c_b, c_r, per_flood * floods)
-                bare.append(c_b / t_b)
-                ours.append(c_r / t_r)
-            b, r = max(bare), max(ours)
-            print(f"{kind:<18} {n:>5} {per_flood:>11} {b:>13,.0f} {r:>14,.0f} {r / b:>6.2f}")
+        for delays, spread in (("constant", 0.0), ("uniform", SPREAD)):
+            for n in sizes:
+                points, rng = layout(kind, n)
+                per_flood = sum(len(x) for x in neighbour_lists(points, rng))
+                floods = max(1, TARGET_DELIVERIES // per_flood)
+                bare, ours = [], []
+                for _ in range(args.repeats):
+                    c_b, t_b = bare_run(points, rng, floods, spread)
+                    c_r, t_r = radio_flood(points, rng, floods, spread)
+                    assert c_b == c_r == per_flood * floods, (c_b, c_r, per_flood * floods)
+                    bare.append(c_b / t_b)
+                    ours.append(c_r / t_r)
+                b, r = max(bare), max(ours)
+                print(f"{kind:<18} {delays:<8} {n:>5} {per_flood:>11} {b:>13,.0f} {r:>14,.0f} "
+                      f"{r / b:>6.2f}")
 
 
 if __name__ == "__main__":

@@ -124,7 +124,9 @@ class Radio:
 
     def attach(self, i: int, handlers: Handlers) -> None:
         """At every delivery to robot i, ``handlers[type(message)](message)``
-        is called; a message of a type robot i has no handler for is dropped."""
+        is called; a message of a type robot i has no handler for is dropped.
+        Attach before the run: a message in flight keeps the handler it was
+        sent to."""
         for kind, fn in handlers.items():
             self._handlers.setdefault(kind, [None] * self._n)[i] = fn
 
@@ -162,12 +164,16 @@ class Radio:
         if sent is None:
             return
         targets, delays = sent
-        timeout, deliver = self.env.timeout, self._deliver
+        timeout = self.env.timeout
         if isinstance(delays, float):
             timeout(delays, (targets, message)).callbacks.append(self._deliver_all)
-        else:
-            for j, d in zip(targets, delays.tolist()):
-                timeout(d, (j, message)).callbacks.append(deliver)
+            return
+        # a delay per receiver: an event each, carrying the receiver's handler
+        # (handlers are attached before the run and never change)
+        handlers = self._handlers.get(type(message)) or [None] * self._n
+        deliver = self._deliver_one
+        for j, d in zip(targets, delays.tolist()):
+            timeout(d, (handlers[j], message)).callbacks.append(deliver)
 
     def transmit(self, sender: int, message) -> tuple[list[int], float | np.ndarray] | None:
         """The air's part of a broadcast: who is in range now, who loses it,
@@ -212,6 +218,8 @@ class Radio:
             if fn is not None:
                 fn(message)
 
-    def _deliver(self, event) -> None:
-        j, message = event.value
-        self.deliver(j, message)
+    @staticmethod
+    def _deliver_one(event) -> None:
+        handler, message = event.value
+        if handler is not None:
+            handler(message)
