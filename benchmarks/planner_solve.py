@@ -28,7 +28,10 @@ plots) under each algorithm.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import os
+import sys
 import time
 from pathlib import Path
 
@@ -148,15 +151,31 @@ def _run_quadprog(quadprog, H, f, A, b):
     return z, time.perf_counter() - t0
 
 
+@contextlib.contextmanager
+def _c_stdout_silenced():
+    """OSQP's C code prints a line about polishing even with verbose off:
+    send file descriptor 1 to /dev/null meanwhile."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
 def _run_osqp(osqp, H, f, A, b):
     from scipy import sparse
     P, Am = sparse.triu(sparse.csc_matrix(H), format="csc"), sparse.csc_matrix(A)
-    t0 = time.perf_counter()
-    solver = osqp.OSQP()
-    solver.setup(P=P, q=f, A=Am, l=np.full(len(b), -np.inf), u=b, verbose=False,
-                 eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=10000)
-    res = solver.solve()
-    dt = time.perf_counter() - t0
+    with _c_stdout_silenced():
+        t0 = time.perf_counter()
+        solver = osqp.OSQP()
+        solver.setup(P=P, q=f, A=Am, l=np.full(len(b), -np.inf), u=b, verbose=False,
+                     eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=10000)
+        res = solver.solve()
+        dt = time.perf_counter() - t0
     good = res.info.status_val in (1, 2)  # solved, solved inaccurate
     return (np.asarray(res.x) if good else None), dt
 
