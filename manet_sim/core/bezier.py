@@ -132,7 +132,7 @@ def closest_many(points: np.ndarray) -> np.ndarray:
     d2 = b[..., 0] * c[..., 1] - b[..., 1] * c[..., 0]
     d3 = c[..., 0] * a[..., 1] - c[..., 1] * a[..., 0]
     same = (((d1 >= 0) & (d2 >= 0) & (d3 >= 0)) | ((d1 <= 0) & (d2 <= 0) & (d3 <= 0)))
-    inside = np.any(same & (np.abs(d1) + np.abs(d2) + np.abs(d3) > 0), axis=1)
+    inside = (same & (np.abs(d1) + np.abs(d2) + np.abs(d3) > 0)).any(axis=1)
     s0, e = p[:, _PAIRS[:, 0]], p[:, _PAIRS[:, 1]] - p[:, _PAIRS[:, 0]]  # (P, 6, 2)
     ee = e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -200,7 +200,7 @@ def _segments(pb: Problem, h: float, times: np.ndarray) -> tuple:
     a, b = cuts[:-1], cuts[1:]
     keep = b > a + 1e-12
     a, b = a[keep], b[keep]
-    j = np.minimum(np.maximum(np.searchsorted(s, a, side="right") - 1, 0), pb.knots - 1)
+    j = np.minimum(np.maximum(s.searchsorted(a, side="right") - 1, 0), pb.knots - 1)
     return j, a - s[j], b - a, a
 
 
@@ -221,7 +221,7 @@ class _Rows:
             first: bool = False, sides: int | np.ndarray = 1) -> None:
         """Rows given on the X part (R, 2F); ``extra`` sets other columns
         (column offset after X -> (R,) values)."""
-        keep = np.any(rows_x != 0.0, axis=1)  # rows no unknown moves are facts, not constraints
+        keep = (rows_x != 0.0).any(axis=1)  # rows no unknown moves are facts, not constraints
         for values in (extra or {}).values():
             keep |= values != 0.0
         if not keep.all():
@@ -293,7 +293,7 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
     split = np.concatenate([f.split for f in families])[live]
     li, j, d, dt = _line_pieces(pb, st.h, t0s, t1s)
     t_end = pb.t0 + pb.horizon
-    past = np.flatnonzero(t1s > t_end)  # lines still in force when the plan rests at its end
+    past = (t1s > t_end).nonzero()[0]  # lines still in force when the plan rests at its end
     k = past[np.isfinite(t1s[past])]   # ... that end: their split's largest value after t_end
     a = np.maximum(np.maximum(t0s[k], pb.t0), t_end)
     # one batch of maps: the plan's pieces, the same pieces of c(t) (in time
@@ -575,16 +575,16 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
         passes += 1
         if passes > LAZY_PASSES:
             work[:] = True  # then every row at once
-        idx = np.flatnonzero(work)
+        idx = work.nonzero()[0]
         sense = np.zeros(len(idx), dtype=np.int32)
-        sense[np.searchsorted(idx, active)] = 1
+        sense[idx.searchsorted(active)] = 1
         z, fval, status, info = daqp.solve(H, f, A[idx], b[idx], low[:len(idx)], sense)
         z = np.asarray(z, dtype=float)
         if status < 1 or not np.isfinite(z).all():
             return None, np.inf, status, None
         active = idx[np.asarray(info["lam"]) != 0.0]
         miss = np.einsum("ij,j->i", A, z) - b
-        broken = np.flatnonzero((miss > LAZY_SLACK) & ~work)
+        broken = ((miss > LAZY_SLACK) & ~work).nonzero()[0]
         if not len(broken):
             return z, fval, status, active
         # of a polygon's sides, the one a point is furthest beyond: the next
@@ -596,7 +596,7 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
             group = groups()  # (_Rows.groups) needed only here: seldom built
         order = broken[np.lexsort((-miss[broken], group[broken]))]
         g = group[order]  # sorted: each polygon's rows together, the furthest first
-        first = np.flatnonzero(np.concatenate(([True], g[1:] != g[:-1])))
+        first = np.concatenate(([True], g[1:] != g[:-1])).nonzero()[0]
         work[order[first]] = True
 
 

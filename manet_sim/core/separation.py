@@ -85,7 +85,7 @@ def _locals_many(trajs: list[Trajectory], ts_list: list[np.ndarray]) -> np.ndarr
     done once for all."""
     d_parts, c_parts = [], []
     for traj, ts in zip(trajs, ts_list):
-        i = np.minimum(np.maximum(np.searchsorted(traj.breaks, ts, side="right") - 1, 0),
+        i = np.minimum(np.maximum(traj.breaks.searchsorted(ts, side="right") - 1, 0),
                        len(traj.coefs) - 1)
         d_parts.append(ts - traj.breaks[i])
         c_parts.append(traj.coefs[i])
@@ -96,13 +96,13 @@ def _locals_many(trajs: list[Trajectory], ts_list: list[np.ndarray]) -> np.ndarr
     out[:, 1] = c[:, 1] + d * (2 * c[:, 2] + 3 * d * c[:, 3])
     out[:, 2] = c[:, 2] + 3 * d * c[:, 3]
     out[:, 3] = c[:, 3]
-    before = ts < np.repeat([tr.t_start for tr in trajs], counts)
-    after = ts >= np.repeat([tr.t_end for tr in trajs], counts)
+    before = ts < np.array([tr.t_start for tr in trajs]).repeat(counts)
+    after = ts >= np.array([tr.t_end for tr in trajs]).repeat(counts)
     out[before | after] = 0.0
     if before.any():
-        out[before, 0] = np.repeat([tr.coefs[0, 0] for tr in trajs], counts, axis=0)[before]
+        out[before, 0] = np.array([tr.coefs[0, 0] for tr in trajs]).repeat(counts, axis=0)[before]
     if after.any():
-        out[after, 0] = np.repeat([tr.end_position for tr in trajs], counts, axis=0)[after]
+        out[after, 0] = np.array([tr.end_position for tr in trajs]).repeat(counts, axis=0)[after]
     return out
 
 
@@ -198,12 +198,12 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     z[whole] = closest_many(pts)
     z[last] = rel[last, 0]
     dist = np.hypot(z[:, 0], z[:, 1])
-    need = np.repeat([r_a + r_b + threshold for _, _, r_a, r_b, _, threshold, _ in requests],
-                     counts)
+    need = np.array([r_a + r_b + threshold for _, _, r_a, r_b, _, threshold, _ in requests]
+                    ).repeat(counts)
     n = z / np.where(dist >= need, dist, 1.0)[:, None]
     both = la + lb
     split = (both[:, :, 0] * n[:, None, 0] + both[:, :, 1] * n[:, None, 1]) * 0.5
-    split[:, 0] += np.repeat([0.5 * (r_b - r_a) for _, _, r_a, r_b, _, _, _ in requests], counts)
+    split[:, 0] += np.array([0.5 * (r_b - r_a) for _, _, r_a, r_b, _, _, _ in requests]).repeat(counts)
     split[last, 1:] = 0.0
     found: list[tuple[Family, Family] | None] = []
     first = 0
@@ -216,7 +216,7 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
             rows = slice(first, stop + 1)
             keep = ends[rows] > needed_from
             if separate[rows][keep].all():  # as a rule: every interval taken whole
-                sel = np.flatnonzero(keep) + first
+                sel = keep.nonzero()[0] + first
                 t0s, t1s = ts[sel], ends[sel]
                 found.append((Family(t0s, t1s, n[sel], split[sel]),
                               Family(t0s, t1s, n_b[sel], split_b[sel])))

@@ -83,7 +83,7 @@ class Trajectory:
             rest = np.zeros((4, 2))
             rest[0] = p
             return float(self.breaks[-1]), np.inf, rest
-        i = max(int(np.searchsorted(self.breaks, t, side="right")) - 1, 0)
+        i = max(int(self.breaks.searchsorted(t, side="right")) - 1, 0)
         return float(self.breaks[i]), float(self.breaks[i + 1]), self.coefs[i]
 
     def _eval(self, i: int, t: float):
@@ -104,7 +104,7 @@ class Trajectory:
         if t >= self.breaks[-1]:
             p, _, _ = self._eval(len(self.coefs) - 1, self.breaks[-1])
             return p, np.zeros(2), np.zeros(2)
-        i = max(int(np.searchsorted(self.breaks, t, side="right")) - 1, 0)
+        i = max(int(self.breaks.searchsorted(t, side="right")) - 1, 0)
         return self._eval(i, t)
 
     def position(self, t: float) -> tuple[float, float]:
@@ -124,7 +124,7 @@ class Trajectory:
     def sample(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised state at every time in ``ts``: three (K, 2) arrays."""
         ts = np.asarray(ts, dtype=float)
-        i = np.minimum(np.maximum(np.searchsorted(self.breaks, ts, side="right") - 1, 0),
+        i = np.minimum(np.maximum(self.breaks.searchsorted(ts, side="right") - 1, 0),
                        len(self.coefs) - 1)
         tau = np.minimum(ts, self.breaks[-1]) - self.breaks[i]
         c = self.coefs[i]
