@@ -312,10 +312,8 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         rhs = o[..., 0] * n[:, None, 0] + o[..., 1] * n[:, None, 1] - (c + pb.radius + pb.margin)
         x, rhs = x.reshape(-1, 2 * st.nfree), rhs.reshape(-1)
         if np.isfinite(pb.leash):
-            # as in _near_rows: a row that no point within the leash of p0
-            # can break is implied
-            reach = pb.leash + _leash_slack(st)
-            least = (n[:, 0] * pb.position[0] + n[:, 1] * pb.position[1])[:, None] - reach
+            least = (n[:, 0] * pb.position[0] + n[:, 1] * pb.position[1])[:, None] \
+                - _leash_reach(pb, st)  # the least n . x of a point within the leash
             need = (least < c + pb.radius + pb.margin).reshape(-1)
             x, rhs = x[need], rhs[need]
         rows.add(x, rhs, first=True)
@@ -375,6 +373,13 @@ def _near_geometry(pb: Problem, st: _Structure, traj: Trajectory) -> tuple:
     return j, bz, np.vstack([w, w_end]), np.vstack([centre, tail_c]), len(tail_c)
 
 
+def _leash_reach(pb: Problem, st: _Structure) -> float:
+    """How far from p0 a Bernstein point of an accepted leashed plan can
+    lie (docs/safety.md): a row that no point within this can break is
+    implied, and left out."""
+    return pb.leash + _leash_slack(st)
+
+
 def _leash_slack(st: _Structure) -> float:
     """How far beyond the leash a Bernstein point of an accepted plan may
     lie: the total row and each moved edge's rows may each be missed by
@@ -417,7 +422,7 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
             # is implied: left out
             off = pb.position[None, :] - centre
             reach_most = (off[:, None, 0] * e[None, :, 0] + off[:, None, 1] * e[None, :, 1]
-                          + (pb.leash + _leash_slack(st)))
+                          + _leash_reach(pb, st))
             need = (reach_most > bound).reshape(-1)
             x, rhs, point = x[need], rhs[need], point[need]
         extra = {rows.edges: np.full(len(x), -1.0)} if soft else None

@@ -234,9 +234,8 @@ def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, firs
     ``ends``, ``dist`` and ``need`` as lists) when some interval must be
     halved, for a and for b: b's side of a's line n . x >= c + r_a is
     n . x <= c - r_b, that is (-n) . x >= (-c) + r_b, the same form with the
-    normal and split negated (``n_b``, ``split_b``)."""
-    if dist[stop] < need[stop]:
-        return None
+    normal and split negated (``n_b``, ``split_b``). The caller has
+    checked that the last interval (at rest) separates."""
     out: list[Line] = []
     out_b: list[Line] = []
     for k in range(first, stop + 1):
