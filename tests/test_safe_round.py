@@ -169,10 +169,11 @@ def test_lines_worked_out_in_one_batch_have_the_bits_of_lines_worked_out_alone()
                                t0=float(rng.uniform(0, 2))) for _ in range(12)]
     trajs += [resting([0.0, 0.0], 0.5), resting([0.2, 0.0], 0.0)]  # these two overlap
     a, b = crossing_pair()
-    requests = [(a, b, R, R, 0.0, 1e-3, -np.inf), (a, b, R, 0.2, 0.0, 1e-3, 2.6),
-                (trajs[-2], trajs[-1], R, R, 0.5, 1e-3, 1.0)]
+    requests = [(a, b, R, R, 0.0, 1e-3, -np.inf, 0.0), (a, b, R, 0.2, 0.0, 1e-3, 2.6, 0.4),
+                (trajs[-2], trajs[-1], R, R, 0.5, 1e-3, 1.0, 0.4)]
     requests += [(trajs[i], trajs[j], R, 0.1, max(trajs[i].t_start, trajs[j].t_start), 1e-3,
-                  float(rng.uniform(0, 3))) for i, j in rng.integers(0, 12, (20, 2)) if i != j]
+                  float(rng.uniform(0, 3)), float(rng.choice([0.0, 0.25, 0.5])))
+                 for i, j in rng.integers(0, 12, (20, 2)) if i != j]
     together = _lines_many(requests)  # a's lines, and b's: the same turned over
     alone = [_lines(*rq) for rq in requests]
     assert together[2] is None and alone[2] is None  # the overlapping pair: no line
@@ -184,6 +185,65 @@ def test_lines_worked_out_in_one_batch_have_the_bits_of_lines_worked_out_alone()
                 assert [(ln.t0, ln.t1) for ln in side] == [(ln.t0, ln.t1) for ln in y]
                 assert all(np.array_equal(p.normal, sign * q.normal)
                            and np.array_equal(p.split, sign * q.split) for p, q in zip(side, y))
+
+
+def _slack_at_rest(line, traj, r, t):
+    c = np.polyval(line.split[::-1], t - line.t0)
+    return float(traj.position(t) @ line.normal - c - r)
+
+
+def test_the_robot_behind_gets_the_follow_share_of_a_line_and_each_keeps_half_the_threshold():
+    # a leads along +x, b follows 0.6 m behind it; c comes the other way
+    a = direct_trajectory([0.6, 0.0], [2.6, 0.0], 1.0, 1.0, t0=0.0)
+    b = direct_trajectory([0.0, 0.0], [1.8, 0.0], 1.0, 1.0, t0=0.0)
+    c = direct_trajectory([4.0, 0.05], [3.2, 0.05], 1.0, 1.0, t0=0.0)
+    T = 1e-3
+    for share in (0.0, 0.25, 0.5):
+        lead, follow = a, b
+        for i, j in ((0, 1), (1, 0)):  # the leader with the lower index, then the higher
+            me_ahead = canonical(i, j, lead, follow, R, R, 0.0, T, share=share)
+            me_behind = canonical(j, i, follow, lead, R, R, 0.0, T, share=share)
+            rest = max(lead.t_end, follow.t_end) + 1.0
+            ahead_slack = _slack_at_rest(me_ahead[-1], lead, R, rest)
+            behind_slack = _slack_at_rest(me_behind[-1], follow, R, rest)
+            slack = ahead_slack + behind_slack  # the gap beyond R + R at rest
+            assert slack == pytest.approx(0.8 - 2 * R)
+            # the robot behind gets T/2 plus (0.5 + share) of what is beyond T
+            assert behind_slack == pytest.approx(T / 2 + (0.5 + share) * (slack - T))
+            for lines, traj in ((me_ahead, lead), (me_behind, follow)):  # committed: own side
+                for ln in lines:
+                    ts = np.linspace(ln.t0, min(ln.t1, rest), 30)
+                    assert min(_slack_at_rest(ln, traj, R, t) for t in ts) >= T / 2 - 1e-12
+    # closing in head-on, neither follows: the line halves the slack
+    ab = canonical(0, 1, a, c, R, R, 0.0, T, share=0.5)
+    ba = canonical(1, 0, c, a, R, R, 0.0, T, share=0.5)
+    rest = 5.0
+    assert _slack_at_rest(ab[-1], a, R, rest) == pytest.approx(_slack_at_rest(ba[-1], c, R, rest))
+
+
+def test_a_robot_in_file_closes_up_by_the_follow_share_and_the_pair_stays_apart():
+    # b follows a along +x; both committed plans rest 0.45 m apart (0.15 m of
+    # slack); both replan at t0 for goals far ahead
+    a = direct_trajectory([1.3, 0.0], [2.0, 0.0], 1.0, 1.0, t0=0.0)
+    b = direct_trajectory([0.8, 0.0], [1.55, 0.0], 1.0, 1.0, t0=0.0)
+    t0 = 0.5
+    ends = {}
+    for share in (0.0, 0.4):
+        config = dataclasses.replace(CONFIG, follow_share=share, right_hand=0.0)
+        db = decide(RoundInputs(1, 1, t0, b, np.array([4.0, 0.0]), R, 1.0, 1.0,
+                                (Neighbour(0, R, 3.0, a, a, 0, True, before_me=False),), (),
+                                config))
+        da = decide(RoundInputs(0, 1, t0, a, np.array([4.0, 0.0]), R, 1.0, 1.0,
+                                (Neighbour(1, R, 3.0, b, b, 0, True, before_me=True),), (),
+                                config))
+        assert da.status == "ok" and db.status == "ok"
+        for x, y in ((da.trajectory, db.trajectory), (da.trajectory, b), (a, db.trajectory)):
+            assert gap(x, y, t0, t0 + 6.0) >= 2 * R
+        ends[share] = db.trajectory.end_position[0]
+    # at rest b may come up to its part of the slack, less the margin
+    slack = 0.45 - 2 * R
+    assert ends[0.0] == pytest.approx(1.55 + 0.5 * slack - 1e-3, abs=1e-4)
+    assert ends[0.4] == pytest.approx(1.55 + 0.5e-3 + 0.9 * (slack - 1e-3) - 1e-3, abs=1e-4)
 
 
 def test_rows_added_as_they_are_broken_reach_the_optimum_of_all_rows(monkeypatch):

@@ -80,3 +80,15 @@ def test_the_six_robot_circle_swap_arrives_within_one_and_a_half_times_direct():
     assert all(r["arrival_s"] is not None for r in lanes["robots"])
     assert lanes["travel_time_s"] <= 1.5 * direct
     assert straight["travel_time_s"] > 1.5 * direct
+
+
+def test_the_sixteen_robot_circle_swap_needs_the_follow_share_to_arrive_within_one_and_a_half():
+    # in the roundabout the robots go round in file; with lines that halve
+    # the slack a robot can gain only half the gap to the one ahead per round
+    direct = manet_sim.simulate(manet_sim.load_scenario(
+        {**_circle(16), "algorithm": "direct"})).summary["travel_time_s"]
+    shared = manet_sim.simulate(manet_sim.load_scenario(_circle(16))).summary
+    halved = manet_sim.simulate(manet_sim.load_scenario(_circle(16, follow_share=0.0))).summary
+    assert shared["collisions"] == 0 and halved["collisions"] == 0
+    assert all(r["arrival_s"] is not None for r in shared["robots"])
+    assert shared["travel_time_s"] <= 1.5 * direct < halved["travel_time_s"]

@@ -61,6 +61,7 @@ class SafeConfig:
     goal_tolerance: float = 0.05  # m: arrived within this of the goal
     keep_reach: bool = True  # an arrived robot may keep a link near the reach (corridor)
     lane: float = 0.0        # m; the most a robot's lane moves right of its way (0: off; _lane)
+    follow_share: float = 0.0  # extra share of a line's slack for the robot behind (separation)
 
 
 @dataclass(frozen=True)
@@ -181,7 +182,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
     # both robots start the lines at the later of the two plans' starts, so
     # that they cut time the same way whatever their clocks
     asks = [(inp.me, nb.index, own, other, inp.radius, nb.radius,
-             max(own.t_start, other.t_start), THRESHOLD, t0) for nb, other, _ in clear_of]
+             max(own.t_start, other.t_start), THRESHOLD, t0, cfg.follow_share)
+            for nb, other, _ in clear_of]
     prefetch([canonical_request(*ask) for ask in asks])
     for (nb, other, kind), ask in zip(clear_of, asks):
         found = canonical(*ask)

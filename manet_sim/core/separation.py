@@ -5,9 +5,9 @@ robot a, B of robot b) compute, from those alone, the same family of lines:
 on each interval of the union of A's and B's breakpoints, a unit normal n
 and a split c(t) (a cubic), such that
 
-    n . A(t) - r_a >= c(t) + g(t)   and   c(t) - g(t) >= n . B(t) + r_b
+    n . A(t) - r_a >= c(t) + g_a(t)   and   c(t) - g_b(t) >= n . B(t) + r_b
 
-with g(t) >= 0 the half slack. Robot a then keeps any new plan x_a with
+with g_a, g_b >= threshold / 2 each robot's share of the slack. Robot a then keeps any new plan x_a with
 n . x_a(t) >= c(t) + r_a + margin, robot b any x_b with
 n . x_b(t) <= c(t) - r_b - margin: the two new plans are at least
 r_a + r_b + 2 margin apart at every instant, whatever either robot chose,
@@ -15,6 +15,11 @@ and a robot that keeps its committed trajectory still satisfies the other's
 line. The normal comes from the point of the convex hull of the relative
 trajectory's Bernstein points nearest the origin, so the committed pair
 always satisfies its own lines (the relative curve lies in that hull).
+
+The slack is halved unless the pair moves in file (``share``): when both
+committed plans carry their robots the same way along n, the one behind
+gets up to ``0.5 + share`` of the slack beyond threshold, so a robot
+following another can keep its speed (docs/safety.md, Liveness).
 
 Both robots must compute bit-identical lines: the pair is always handled in
 one order (``canonical``), and the arithmetic avoids BLAS (``core.bezier``).
@@ -31,6 +36,7 @@ from .memo import IdentityMemo
 from .trajectory import Trajectory
 
 MAX_SPLITS = 5  # halvings of an interval whose hull comes too close
+FILE_MOTION = 0.25  # m both robots of a pair must move the same way along n for the whole share
 
 
 class Line(NamedTuple):
@@ -123,15 +129,37 @@ def sorted_unique(ts: np.ndarray) -> np.ndarray:
     return ts[keep]
 
 
+def behind_share(move_a: np.ndarray, move_b: np.ndarray, share: float) -> np.ndarray:
+    """b's part of a line's slack beyond threshold, given how far each
+    committed plan moves along the line's normal n (from a's side towards
+    a) between the start of the lines and its rest: a half, plus up to
+    ``share`` when both move along +n (b follows a), minus up to ``share``
+    when both move along -n (a follows b); the full amount once both move
+    ``FILE_MOTION``."""
+    ahead = np.minimum(np.minimum(move_a, move_b) * (1.0 / FILE_MOTION), 1.0)
+    behind = np.minimum(np.minimum(-move_a, -move_b) * (1.0 / FILE_MOTION), 1.0)
+    return 0.5 + share * (np.maximum(ahead, 0.0) - np.maximum(behind, 0.0))
+
+
+def _split(pa: np.ndarray, pb: np.ndarray, r_a, r_b, threshold, w) -> np.ndarray:
+    """c of a line from n . A and n . B (power coefficients, last axis):
+    b keeps threshold / 2 plus w of the slack beyond threshold, a the rest.
+    The other arguments are numbers, or arrays of one per line."""
+    wc = w[..., None] if isinstance(w, np.ndarray) else w
+    out = (1.0 - wc) * pb + wc * pa
+    out[..., 0] += (1.0 - w) * r_b - w * r_a + threshold * (0.5 - w)
+    return out
+
+
 _MEMO = IdentityMemo()
 
 
 def lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
-          threshold: float, needed_from: float = -np.inf) -> Family | None:
+          threshold: float, needed_from: float = -np.inf, share: float = 0.0) -> Family | None:
     """``_lines``, remembered (``core.memo``): the two robots of a pair ask
     for the same lines from the same two committed trajectories. Callers
     must not change the family returned."""
-    found = _sides((a, b, r_a, r_b, start, threshold, needed_from))
+    found = _sides((a, b, r_a, r_b, start, threshold, needed_from, share))
     return None if found is None else found[0]
 
 
@@ -161,7 +189,7 @@ def prefetch(requests: list[tuple]) -> None:
 
 
 def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
-           threshold: float, needed_from: float = -np.inf) -> Family | None:
+           threshold: float, needed_from: float = -np.inf, share: float = 0.0) -> Family | None:
     """Robot a's lines against robot b from ``start`` on, or None when on
     some interval the committed pair comes closer than r_a + r_b + threshold
     even after MAX_SPLITS halvings (then neither robot may switch).
@@ -171,7 +199,7 @@ def _lines(a: Trajectory, b: Trajectory, r_a: float, r_b: float, start: float,
     Every interval of the grid is first taken whole, all at once; only one
     whose hull comes too close is halved, on its own. The arithmetic does not
     depend on ``needed_from``, so both robots of a pair get the same bits."""
-    found = _lines_many([(a, b, r_a, r_b, start, threshold, needed_from)])[0]
+    found = _lines_many([(a, b, r_a, r_b, start, threshold, needed_from, share)])[0]
     return None if found is None else found[0]
 
 
@@ -181,7 +209,7 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     once: each number comes from the same operations on the same operands as
     alone (elementwise, and einsum sums in a fixed order), so the lines do
     not depend on what else is in the batch."""
-    grids = [np.array(grid(a, b, start)) for a, b, _, _, start, _, _ in requests]
+    grids = [np.array(grid(a, b, start)) for a, b, _, _, start, _, _, _ in requests]
     counts = [len(ts) for ts in grids]
     la = _locals_many([rq[0] for rq in requests], grids)
     lb = _locals_many([rq[1] for rq in requests], grids)
@@ -198,18 +226,27 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     z[whole] = closest_many(pts)
     z[last] = rel[last, 0]
     dist = np.hypot(z[:, 0], z[:, 1])
-    need = np.array([r_a + r_b + threshold for _, _, r_a, r_b, _, threshold, _ in requests]
+    need = np.array([r_a + r_b + threshold for _, _, r_a, r_b, _, threshold, _, _ in requests]
                     ).repeat(counts)
     n = z / np.where(dist >= need, dist, 1.0)[:, None]
-    both = la + lb
-    split = (both[:, :, 0] * n[:, None, 0] + both[:, :, 1] * n[:, None, 1]) * 0.5
-    split[:, 0] += np.array([0.5 * (r_b - r_a) for _, _, r_a, r_b, _, _, _ in requests]).repeat(counts)
+    pa = la[:, :, 0] * n[:, None, 0] + la[:, :, 1] * n[:, None, 1]
+    pb = lb[:, :, 0] * n[:, None, 0] + lb[:, :, 1] * n[:, None, 1]
+    # how far each plan moves along each interval's normal, from the lines' start to rest
+    first_rows = last - np.array(counts) + 1
+    move_a = la[last, 0].repeat(counts, axis=0) - la[first_rows, 0].repeat(counts, axis=0)
+    move_b = lb[last, 0].repeat(counts, axis=0) - lb[first_rows, 0].repeat(counts, axis=0)
+    w = behind_share(move_a[:, 0] * n[:, 0] + move_a[:, 1] * n[:, 1],
+                     move_b[:, 0] * n[:, 0] + move_b[:, 1] * n[:, 1],
+                     np.array([rq[7] for rq in requests]).repeat(counts))
+    split = _split(pa, pb, np.array([rq[2] for rq in requests]).repeat(counts),
+                   np.array([rq[3] for rq in requests]).repeat(counts),
+                   np.array([rq[5] for rq in requests]).repeat(counts), w)
     split[last, 1:] = 0.0
     found: list[tuple[Family, Family] | None] = []
     first = 0
     separate = dist >= need
     n_b, split_b = -n, -split
-    for (a, b, r_a, r_b, _, _, needed_from), stop in zip(requests, last.tolist()):
+    for (a, b, r_a, r_b, _, threshold, needed_from, share), stop in zip(requests, last.tolist()):
         if not separate[stop]:
             found.append(None)
         else:
@@ -223,18 +260,20 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
             else:
                 found.append(_assemble(a, b, r_a, r_b, ts.tolist(), ends.tolist(),
                                        dist.tolist(), need.tolist(), n, split, n_b, split_b,
-                                       first, stop, needed_from))
+                                       first, stop, needed_from,
+                                       (move_a[first], move_b[first], share, threshold)))
         first = stop + 1
     return found
 
 
 def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, first: int,
-              stop: int, needed_from: float) -> tuple[Family, Family] | None:
+              stop: int, needed_from: float, moves: tuple) -> tuple[Family, Family] | None:
     """One request's lines from the batch's rows first..stop (``ts``,
     ``ends``, ``dist`` and ``need`` as lists) when some interval must be
     halved, for a and for b: b's side of a's line n . x >= c + r_a is
     n . x <= c - r_b, that is (-n) . x >= (-c) + r_b, the same form with the
-    normal and split negated (``n_b``, ``split_b``). The caller has
+    normal and split negated (``n_b``, ``split_b``). ``moves`` is what
+    ``_halved`` needs for the split (``behind_share``). The caller has
     checked that the last interval (at rest) separates."""
     out: list[Line] = []
     out_b: list[Line] = []
@@ -245,7 +284,7 @@ def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, firs
             out.append(Line(ts[k], ends[k], n[k], split[k]))
             out_b.append(Line(ts[k], ends[k], n_b[k], split_b[k]))
             continue
-        halves = _halved(a, b, r_a, r_b, need[k], ts[k], ends[k])
+        halves = _halved(a, b, r_a, r_b, need[k], ts[k], ends[k], *moves)
         if halves is None:
             return None
         out += halves
@@ -256,9 +295,11 @@ def _assemble(a, b, r_a, r_b, ts, ends, dist, need, n, split, n_b, split_b, firs
 
 
 def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
-            t0: float, t1: float) -> list[Line] | None:
+            t0: float, t1: float, move_a: np.ndarray, move_b: np.ndarray, share: float,
+            threshold: float) -> list[Line] | None:
     """The lines of an interval whose hull comes too close, halving it up
-    to MAX_SPLITS times; None if that is not enough."""
+    to MAX_SPLITS times; None if that is not enough. ``move_a`` and
+    ``move_b``: how far each plan moves from the lines' start to rest."""
     out = []
     stack = [(0.5 * (t0 + t1), t1, 1), (t0, 0.5 * (t0 + t1), 1)]
     while stack:
@@ -274,21 +315,22 @@ def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
             stack += [(mid, u1, depth + 1), (u0, mid, depth + 1)]
             continue
         n = z / dist
-        both = la + lb
-        split = (both[:, 0] * n[0] + both[:, 1] * n[1]) * 0.5
-        split[0] += 0.5 * (r_b - r_a)
-        out.append(Line(u0, u1, n, split))
+        w = float(behind_share(np.array([move_a[0] * n[0] + move_a[1] * n[1]]),
+                               np.array([move_b[0] * n[0] + move_b[1] * n[1]]), share)[0])
+        out.append(Line(u0, u1, n, _split(la[:, 0] * n[0] + la[:, 1] * n[1],
+                                          lb[:, 0] * n[0] + lb[:, 1] * n[1],
+                                          r_a, r_b, threshold, w)))
     return out
 
 
 def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
               r_other: float, start: float, threshold: float,
-              needed_from: float = -np.inf) -> Family | None:
+              needed_from: float = -np.inf, share: float = 0.0) -> Family | None:
     """``lines`` for robot ``me`` against ``other``, always computed with the
     lower index first so that both robots get the same numbers, then turned
     to ``me``'s side."""
     found = _sides(canonical_request(me, other, own, theirs, r_me, r_other, start, threshold,
-                                     needed_from))
+                                     needed_from, share))
     if found is None:
         return None
     return found[0] if me < other else found[1]
@@ -296,8 +338,8 @@ def canonical(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: fl
 
 def canonical_request(me: int, other: int, own: Trajectory, theirs: Trajectory, r_me: float,
                       r_other: float, start: float, threshold: float,
-                      needed_from: float = -np.inf) -> tuple:
+                      needed_from: float = -np.inf, share: float = 0.0) -> tuple:
     """The arguments of ``lines`` that ``canonical`` asks for (for ``prefetch``)."""
     if me < other:
-        return (own, theirs, r_me, r_other, start, threshold, needed_from)
-    return (theirs, own, r_other, r_me, start, threshold, needed_from)
+        return (own, theirs, r_me, r_other, start, threshold, needed_from, share)
+    return (theirs, own, r_other, r_me, start, threshold, needed_from, share)

@@ -64,6 +64,13 @@ def in_range(low: float, high: float) -> Check:
     return check
 
 
+def between(low: float, high: float) -> Check:
+    @bounds(minimum=low, maximum=high)
+    def check(x: float) -> str | None:
+        return None if low <= x <= high else f"expected a number in [{low:g}, {high:g}]"
+    return check
+
+
 def one_of(names: tuple[str, ...]) -> Check:
     @bounds(enum=list(names))
     def check(x: str) -> str | None:
@@ -257,16 +264,16 @@ PROFILE_DEFAULTS = {
     "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
-              "keep_reach": False, "lane": 0.0},
+              "keep_reach": False, "lane": 0.0, "follow_share": 0.0},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
               "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
-              "keep_reach": False, "lane": 0.0},
+              "keep_reach": False, "lane": 0.0, "follow_share": 0.0},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
-             "keep_reach": True, "lane": 1.6},
+             "keep_reach": True, "lane": 1.6, "follow_share": 0.4},
 }
 
 
@@ -336,6 +343,12 @@ class PlannerConfig:
         "or more neighbours aims along a lane, its start-to-goal line moved up to this far "
         "to its right, so that crowds making for one place pass on the right (0: off; "
         "docs/safety.md). Its PLANs then carry its goal", non_negative)
+    follow_share: float = _profiled(
+        "follow_share: `safe` only: of two robots whose committed plans move the same way "
+        "along their separating line's normal, the one behind gets up to this much more "
+        "than half of the line's slack (a quarter metre of motion gives all of it), so that "
+        "a robot following another keeps its speed (0: the line halves the slack; "
+        "docs/safety.md)", between(0.0, 0.5))
     leash: float = key(
         "m; `safe` only: how far a plan may take a robot from where it starts; 0: the largest "
         "value for which docs/safety.md's guarantee holds for this team", 0.0,

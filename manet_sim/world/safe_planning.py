@@ -126,7 +126,8 @@ class SafeRoundPlanner(TreeView):
                                  progress=self.cfg.progress_weight,
                                  frozen_after=self.cfg.frozen_after, round_period=self.time.Tc,
                                  goal_tolerance=scenario.goal_tolerance,
-                                 keep_reach=self.cfg.keep_reach, lane=self.cfg.lane)
+                                 keep_reach=self.cfg.keep_reach, lane=self.cfg.lane,
+                                 follow_share=self.cfg.follow_share)
         self.commit_offset = self.cfg.wait_fraction * self.time.Tc
         self.delay_bound = delay
         self.skew = clock_skew(scenario)
@@ -360,7 +361,8 @@ class SafeRoundPlanner(TreeView):
             if theirs is None or j in w.held:
                 continue
             lines = canonical(me, j, w.committed, theirs, r_me, self.team[j].spec.params.radius,
-                              max(w.committed.t_start, theirs.t_start), THRESHOLD, w.t_commit)
+                              max(w.committed.t_start, theirs.t_start), THRESHOLD, w.t_commit,
+                              self.config.follow_share)
             if lines is None or any(_crosses(mine, ln, r_me, w.t_commit) for ln in lines):
                 return True
         return False
