@@ -253,7 +253,7 @@ def test_sixteen_robots_adaptive_stays_connected_collision_only_does_not(sixteen
     assert not a2["feasible"] and a2["travel_time_s"] is None
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13's target is missed: adaptive takes about 1.17 "
+@pytest.mark.xfail(strict=True, reason="issue 13's target is missed: adaptive takes about 1.2 "
                    "times collision-only's travel time here (docs/results.md)")
 def test_sixteen_robots_adaptive_within_1_10_of_collision_only(sixteen):
     # the paper has 1.08; issue 13 asks for at most 1.10

@@ -7,8 +7,8 @@ and a split c(t) (a cubic), such that
 
     n . A(t) - r_a >= c(t) + g_a(t)   and   c(t) - g_b(t) >= n . B(t) + r_b
 
-with g_a, g_b >= threshold / 2 each robot's share of the slack. Robot a then keeps any new plan x_a with
-n . x_a(t) >= c(t) + r_a + margin, robot b any x_b with
+with g_a, g_b >= threshold / 2 each robot's part of the slack. Robot a then
+keeps any new plan x_a with n . x_a(t) >= c(t) + r_a + margin, robot b any x_b with
 n . x_b(t) <= c(t) - r_b - margin: the two new plans are at least
 r_a + r_b + 2 margin apart at every instant, whatever either robot chose,
 and a robot that keeps its committed trajectory still satisfies the other's
