@@ -68,27 +68,19 @@ def _circle(n: int, **planner) -> dict:
             "planner": planner}
 
 
-def test_the_six_robot_circle_swap_arrives_within_one_and_a_half_times_direct():
-    # the textbook symmetric meeting of issue 13: with lanes every robot
-    # arrives and the team takes at most 1.5 x the direct travel time;
-    # straight ways meet in a ring at the centre and take longer
-    direct = manet_sim.simulate(manet_sim.load_scenario(
-        {**_circle(6), "algorithm": "direct"})).summary["travel_time_s"]
-    lanes = manet_sim.simulate(manet_sim.load_scenario(_circle(6))).summary
-    straight = manet_sim.simulate(manet_sim.load_scenario(_circle(6, lane=0.0))).summary
-    assert lanes["collisions"] == 0 and straight["collisions"] == 0
-    assert all(r["arrival_s"] is not None for r in lanes["robots"])
-    assert lanes["travel_time_s"] <= 1.5 * direct
-    assert straight["travel_time_s"] > 1.5 * direct
-
-
-def test_the_sixteen_robot_circle_swap_needs_the_follow_share_to_arrive_within_one_and_a_half():
+@pytest.mark.parametrize("count, rule", [
+    # the textbook symmetric meeting of issue 13: without lanes straight ways
+    # meet in a ring at the centre and take longer
+    (6, {"lane": 0.0}),
     # in the roundabout the robots go round in file; with lines that halve
-    # the slack a robot can gain only half the gap to the one ahead per round
+    # the slack a robot gains only half the gap to the one ahead per round
+    (16, {"follow_share": 0.0}),
+])
+def test_a_circle_swap_arrives_within_one_and_a_half_times_direct_and_needs_its_rule(count, rule):
     direct = manet_sim.simulate(manet_sim.load_scenario(
-        {**_circle(16), "algorithm": "direct"})).summary["travel_time_s"]
-    shared = manet_sim.simulate(manet_sim.load_scenario(_circle(16))).summary
-    halved = manet_sim.simulate(manet_sim.load_scenario(_circle(16, follow_share=0.0))).summary
-    assert shared["collisions"] == 0 and halved["collisions"] == 0
-    assert all(r["arrival_s"] is not None for r in shared["robots"])
-    assert shared["travel_time_s"] <= 1.5 * direct < halved["travel_time_s"]
+        {**_circle(count), "algorithm": "direct"})).summary["travel_time_s"]
+    safe = manet_sim.simulate(manet_sim.load_scenario(_circle(count))).summary
+    without = manet_sim.simulate(manet_sim.load_scenario(_circle(count, **rule))).summary
+    assert safe["collisions"] == 0 and without["collisions"] == 0
+    assert all(r["arrival_s"] is not None for r in safe["robots"])
+    assert safe["travel_time_s"] <= 1.5 * direct < without["travel_time_s"]
