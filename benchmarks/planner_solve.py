@@ -43,6 +43,7 @@ from manet_sim.core.motion import braking_trajectory, direct_trajectory
 from manet_sim.core.planner import Problem, solve
 from manet_sim.core.safe_round import THRESHOLD
 from manet_sim.core.separation import canonical
+from manet_sim.scenario.model import PROFILE_DEFAULTS
 
 ROOT = Path(__file__).resolve().parents[1]
 TP, TC = 2.0, 0.5
@@ -83,6 +84,7 @@ def solve_times(knots: int, neighbours: int, count: int, seed: int):
 
 R = 0.15
 LEASH = 1.1  # the leash of docs/safety.md at the paper's parameters
+FOLLOW_SHARE = PROFILE_DEFAULTS["safe"]["follow_share"]  # the lines the safe planner draws
 
 
 def safe_problem(pb: Problem, knots: int) -> corridor.Problem:
@@ -92,7 +94,7 @@ def safe_problem(pb: Problem, knots: int) -> corridor.Problem:
     lines = []
     for i, (traj, _gap) in enumerate(pb.avoid):
         found = canonical(0, i + 1, own, traj, R, R, max(own.t_start, traj.t_start), THRESHOLD,
-                          needed_from=pb.t0)
+                          needed_from=pb.t0, share=FOLLOW_SHARE)
         if found is not None:
             lines.append(tuple(found))
     return corridor.Problem(pb.t0, pb.position, pb.velocity, pb.acceleration, pb.goal, TP, knots,

@@ -59,6 +59,7 @@ def test_a_bad_value_is_one_line_at_the_override_exit_2():
     ("time.Ts=", ["time.Ts: expected a YAML value"]),
     ("=1", ["(key): expected a dotted scenario key"]),
     ("seed=4", ["--set seed=4: seed:", "use --seed"]),
+    ("planner.follow_share=0.5", ["planner.follow_share: expected a number in [0, 0.5)"]),
 ])
 def test_a_bad_override_exits_2_naming_its_key(arg, words, tmp_path, capsys):
     code, stdout, err = run(["run", str(PAPER_4), "--set", arg, "--out", str(tmp_path / "o")],

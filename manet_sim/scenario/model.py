@@ -64,10 +64,10 @@ def in_range(low: float, high: float) -> Check:
     return check
 
 
-def between(low: float, high: float) -> Check:
-    @bounds(minimum=low, maximum=high)
+def at_least_below(low: float, high: float) -> Check:
+    @bounds(minimum=low, exclusiveMaximum=high)
     def check(x: float) -> str | None:
-        return None if low <= x <= high else f"expected a number in [{low:g}, {high:g}]"
+        return None if low <= x < high else f"expected a number in [{low:g}, {high:g})"
     return check
 
 
@@ -347,8 +347,9 @@ class PlannerConfig:
         "follow_share: `safe` only: of two robots whose committed plans move the same way "
         "along their separating line's normal, the one behind gets up to this much more "
         "than half of the line's slack (a quarter metre of motion gives all of it), so that "
-        "a robot following another keeps its speed (0: the line halves the slack; "
-        "docs/safety.md)", between(0.0, 0.5))
+        "a robot following another keeps its speed (0: the line halves the slack; below "
+        "0.5, so that the robot ahead keeps room to replan; docs/safety.md)",
+        at_least_below(0.0, 0.5))
     leash: float = key(
         "m; `safe` only: how far a plan may take a robot from where it starts; 0: the largest "
         "value for which docs/safety.md's guarantee holds for this team", 0.0,
