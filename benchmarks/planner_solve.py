@@ -96,7 +96,7 @@ def safe_problem(pb: Problem, knots: int) -> corridor.Problem:
         found = canonical(0, i + 1, own, traj, R, R, max(own.t_start, traj.t_start), THRESHOLD,
                           needed_from=pb.t0, share=FOLLOW_SHARE)
         if found is not None:
-            lines.append(tuple(found))
+            lines.append(found)  # a Family, as decide() passes it
     return corridor.Problem(pb.t0, pb.position, pb.velocity, pb.acceleration, pb.goal, TP, knots,
                             1.0, 1.0, R, leash=LEASH, lines=tuple(lines))
 
