@@ -226,8 +226,9 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     z[whole] = closest_many(pts)
     z[last] = rel[last, 0]
     dist = np.hypot(z[:, 0], z[:, 1])
-    need = np.array([r_a + r_b + threshold for _, _, r_a, r_b, _, threshold, _, _ in requests]
-                    ).repeat(counts)
+    # per line: the request's radii, threshold and share
+    ra, rb, th, sh = (np.array([rq[k] for rq in requests]).repeat(counts) for k in (2, 3, 5, 7))
+    need = ra + rb + th
     n = z / np.where(dist >= need, dist, 1.0)[:, None]
     pa = la[:, :, 0] * n[:, None, 0] + la[:, :, 1] * n[:, None, 1]
     pb = lb[:, :, 0] * n[:, None, 0] + lb[:, :, 1] * n[:, None, 1]
@@ -236,16 +237,14 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     move_a = la[last, 0].repeat(counts, axis=0) - la[first_rows, 0].repeat(counts, axis=0)
     move_b = lb[last, 0].repeat(counts, axis=0) - lb[first_rows, 0].repeat(counts, axis=0)
     w = behind_share(move_a[:, 0] * n[:, 0] + move_a[:, 1] * n[:, 1],
-                     move_b[:, 0] * n[:, 0] + move_b[:, 1] * n[:, 1],
-                     np.array([rq[7] for rq in requests]).repeat(counts))
-    split = _split(pa, pb, np.array([rq[2] for rq in requests]).repeat(counts),
-                   np.array([rq[3] for rq in requests]).repeat(counts),
-                   np.array([rq[5] for rq in requests]).repeat(counts), w)
+                     move_b[:, 0] * n[:, 0] + move_b[:, 1] * n[:, 1], sh)
+    split = _split(pa, pb, ra, rb, th, w)
     split[last, 1:] = 0.0
     found: list[tuple[Family, Family] | None] = []
     first = 0
     separate = dist >= need
     n_b, split_b = -n, -split
+    as_lists = None  # ts, ends, dist and need as lists, made once if some interval is halved
     for (a, b, r_a, r_b, _, threshold, needed_from, share), stop in zip(requests, last.tolist()):
         if not separate[stop]:
             found.append(None)
@@ -258,8 +257,9 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
                 found.append((Family(t0s, t1s, n[sel], split[sel]),
                               Family(t0s, t1s, n_b[sel], split_b[sel])))
             else:
-                found.append(_assemble(a, b, r_a, r_b, ts.tolist(), ends.tolist(),
-                                       dist.tolist(), need.tolist(), n, split, n_b, split_b,
+                if as_lists is None:
+                    as_lists = ts.tolist(), ends.tolist(), dist.tolist(), need.tolist()
+                found.append(_assemble(a, b, r_a, r_b, *as_lists, n, split, n_b, split_b,
                                        first, stop, needed_from,
                                        (move_a[first], move_b[first], share, threshold)))
         first = stop + 1
