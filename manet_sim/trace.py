@@ -105,7 +105,9 @@ class RoundLog:
         """``status``: ok, relaxed (staying in range was impossible), fallback
         (nothing feasible; a plan better than the old tail was followed),
         braking (nothing feasible; stopping at once was best) or failed (the
-        old tail was kept). ``overrun``: 1 when the decision came after the
+        old tail was kept); under ``safe`` also kept (no plan met every row),
+        blocked (a neighbour's plan was missing) and rest (at rest at the
+        goal: the committed trajectory kept, nothing solved). ``overrun``: 1 when the decision came after the
         round's commit instant (only in live mode, where a solve takes real
         time) and the committed trajectory was kept instead. ``ids``: the
         robots (indices) waited for, missing, avoided and stayed near."""
@@ -114,8 +116,9 @@ class RoundLog:
                           overrun, tuple(tuple(int(j) for j in group) for group in ids)))
 
     def solver_stats(self) -> dict:
-        """solves, median and p90 solve time (ms, wall clock), failures (no
-        plan met every constraint: relaxed, fallback, braking or failed), relaxed rounds,
+        """solves (rounds that solved: all but ``rest``), median and p90 solve
+        time of those (ms, wall clock), failures (no plan met every
+        constraint: every status but ok and rest), relaxed rounds,
         stale rounds (a predecessor's plan for the round never came), and
         PLANs resent (``safe``: answers to neighbours that lacked one) and
         relayed (``safe``: neighbours' plans sent on when their mid copy, or
@@ -126,11 +129,12 @@ class RoundLog:
         if not self.rows:
             return {"solves": 0, "median_ms": None, "p90_ms": None, "failures": 0,
                     "relaxed": 0, "stale_rounds": 0, "max_violation": None, **sent}
-        ms = np.array([r[7] for r in self.rows])
-        return {"solves": len(self.rows),
-                "median_ms": round(float(np.median(ms)), 3),
-                "p90_ms": round(float(np.percentile(ms, 90)), 3),
-                "failures": sum(r[4] != "ok" for r in self.rows),
+        solved = [r for r in self.rows if r[4] != "rest"]  # a resting robot solves nothing
+        ms = np.array([r[7] for r in solved])
+        return {"solves": len(solved),
+                "median_ms": round(float(np.median(ms)), 3) if solved else None,
+                "p90_ms": round(float(np.percentile(ms, 90)), 3) if solved else None,
+                "failures": sum(r[4] not in ("ok", "rest") for r in self.rows),
                 "relaxed": sum(r[4] == "relaxed" for r in self.rows),
                 "stale_rounds": sum(r[6] > 0 for r in self.rows),
                 "max_violation": float(max(r[9] for r in self.rows)), **sent}

@@ -432,3 +432,43 @@ def test_line_rows_the_leash_implies_are_left_out_and_change_no_plan(monkeypatch
         assert a.rows < b.rows - 50  # the far robots' rows went
         ts = np.linspace(0.5, 2.5, 201)
         assert np.abs(a.trajectory.sample(ts)[0] - b.trajectory.sample(ts)[0]).max() <= 1e-5
+
+
+def test_a_robot_at_rest_at_its_goal_keeps_its_plan_unsolved_only_while_the_round_would():
+    # status rest: the committed trajectory is kept and nothing solved; the
+    # round it stands for would have planned to stay there, near the same robot
+    from manet_sim.core import safe_round
+    from manet_sim.core.safe_round import REST
+    goal = np.array([2.0, 0.0])
+    cfg = dataclasses.replace(CONFIG, keep_reach=True)
+
+    def round_(committed, access, config=cfg, solve_anyway=False, monkey=None):
+        inp = RoundInputs(0, 3, 1.25, committed, goal, R, 1.0, 1.0, (),
+                          ((1, access, 3.0),), config)
+        if solve_anyway:
+            monkey.setattr(safe_round, "_rests", lambda _: (False, None))
+        return decide(inp)
+
+    at_goal = resting(goal, 0.0)
+    near = resting([0.0, 0.0], 0.0)
+    d = round_(at_goal, near)
+    assert (d.status, d.solves, d.near) == ("rest", 0, 1) and d.trajectory is at_goal
+    with pytest.MonkeyPatch.context() as mp:
+        full = round_(at_goal, near, solve_anyway=True, monkey=mp)
+    assert full.status == "ok" and full.near == 1 and full.solves >= 1
+    assert np.abs(dense(full.trajectory, 1.25, 5.0)[0] - goal).max() < REST
+    # 1 cm from its goal it still plans (and creeps there)
+    off = resting(goal + [0.01, 0.0], 0.0)
+    d = round_(off, near)
+    assert d.status == "ok" and d.solves >= 1
+    assert np.hypot(*(d.trajectory.end_position - goal)) < 0.01
+    # its access robot sets off out of reach: it plans, and follows
+    leaving = direct_trajectory([0.0, 0.0], [-2.0, 0.0], 1.0, 1.0, t0=0.0)
+    d = round_(at_goal, leaving)
+    assert d.status != "rest" and d.solves >= 1
+    assert d.trajectory.end_position[0] < goal[0] - 0.5
+    # at 2.995 m of a resting robot only keep_reach lets it stay; without, it plans
+    edge = resting([goal[0] - 2.995, 0.0], 0.0)
+    assert round_(at_goal, edge).status == "rest"
+    d = round_(at_goal, edge, config=dataclasses.replace(cfg, keep_reach=False))
+    assert d.status != "rest" and d.solves >= 1

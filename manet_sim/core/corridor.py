@@ -373,6 +373,42 @@ def _near_geometry(pb: Problem, st: _Structure, traj: Trajectory) -> tuple:
     return j, bz, np.vstack([w, w_end]), np.vstack([centre, tail_c]), len(tail_c)
 
 
+def holds_at_rest(goal: np.ndarray, slack: float, traj: Trajectory, t0: float, reach: float,
+                  keep_reach: bool) -> bool:
+    """Would the range rows of ``_near_rows`` (staying near ``traj`` from t0
+    on) let a robot that rests within ``slack`` of its goal stay there? The
+    same polygon (turned towards the goal), margins and ``keep_reach``
+    growth; the robot stayed near is taken anywhere within ``furthest`` of
+    its end position, a bound over whole pieces. True only when that is
+    sure (``safe_round._rests``)."""
+    end = traj.end_position
+    spread = furthest(traj, t0, end) + slack
+    moves = moves_after(traj, t0)
+    bound = max(reach - (Problem.range_margin if moves else Problem.range_margin_rest), 0.0)
+    rel = np.asarray(goal, float) - end
+    e = _towards(rel)
+    here = float((e[:, 0] * rel[0] + e[:, 1] * rel[1]).max()) + spread
+    if here <= bound * _INNER:
+        return True
+    # keep_reach grows the polygon to hold an arrived robot where it is
+    return keep_reach and not moves and here + KEEP_SLACK <= max(reach - KEEP_EDGE, 0.0) * _INNER
+
+
+def furthest(traj: Trajectory, t0: float, point: np.ndarray) -> float:
+    """A bound on how far ``traj`` lies from ``point`` from t0 on: per piece
+    that ends after t0, |c0 - point| + |c1| d + |c2| d^2 + |c3| d^3 over its
+    duration d (the triangle inequality); after its end it rests at its end
+    position, which the last piece's bound holds."""
+    live = traj.breaks[1:] > t0
+    if not live.any():
+        return float(np.hypot(*(traj.end_position - point)))
+    c = traj.coefs[live]                                       # (P, 4, 2)
+    d = np.diff(traj.breaks)[live]
+    norms = np.hypot(c[..., 0], c[..., 1])                     # (P, 4)
+    norms[:, 0] = np.hypot(c[:, 0, 0] - point[0], c[:, 0, 1] - point[1])
+    return float((norms * d[:, None] ** np.arange(4)).sum(axis=1).max())
+
+
 def _leash_reach(pb: Problem, st: _Structure) -> float:
     """How far from p0 a Bernstein point of an accepted leashed plan can
     lie (docs/safety.md): a row that no point within this can break is

@@ -16,7 +16,10 @@ broadcasts it. The argument for why no two robots ever touch is in
   sensed) keeps its own committed trajectory (``blocked``);
 * a neighbour silent for ``frozen_after`` rounds while it should be heard
   has crashed (under the model's radio) and follows its last committed
-  trajectory to rest (``coast``): it is kept clear of by the same lines.
+  trajectory to rest (``coast``): it is kept clear of by the same lines;
+* a robot at rest at its goal, whose committed trajectory keeps it in reach
+  of the robot it must stay near, keeps that trajectory without solving
+  (``rest``): keeping it is the fallback every round may take.
 
 The routing view enters only through ``near`` (stay within radio reach of
 the access robot or a relay): connectivity, not safety.
@@ -29,12 +32,12 @@ from typing import Literal
 
 import numpy as np
 
-from .corridor import Problem, Solution, solve, solve_each
+from .corridor import Problem, Solution, furthest, holds_at_rest, solve, solve_each
 from .memo import IdentityMemo
 from .separation import canonical, canonical_request, prefetch
 from .trajectory import Trajectory, resting
 
-Status = Literal["ok", "relaxed", "kept", "blocked"]
+Status = Literal["ok", "relaxed", "kept", "blocked", "rest"]
 RELAY_GAIN = 1e-3  # m^2 of cost a relay must save over the access robot
 LANE_GAP = 0.3      # m beyond R_i + R_j: two straight runs that come this close meet
 LANE_MEETINGS = 3   # neighbours whose straight runs meet this robot's before it takes a lane
@@ -43,6 +46,7 @@ LANE_AHEAD = 1.5    # m: the point of the lane aimed at lies this far on along t
 LANE_FADE = 0.3     # share of the way over which the offset grows (and, at the end, shrinks)
 LANE_END = 0.5      # m: within this of the end of its way a robot makes for its goal
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
+REST = 1e-4       # m: a committed trajectory that stays this close to the goal rests there (_rests)
 
 
 @dataclass(frozen=True)
@@ -150,6 +154,9 @@ def decide(inp: RoundInputs) -> RoundDecision:
     cfg = inp.config
     t0 = inp.t_commit
     own = inp.committed
+    rests, near = _rests(inp)
+    if rests:
+        return RoundDecision("rest", own, near=near, lane=inp.lane)
     p0, v0, a0 = own.state(t0)
     lane = _lane(inp, p0, t0)
     families, avoided, frozen, blocked, unseparable = [], [], [], [], []
@@ -230,6 +237,31 @@ def decide(inp: RoundInputs) -> RoundDecision:
                                  lane=lane)
     return RoundDecision("kept", own, avoided=tuple(avoided), frozen=tuple(frozen),
                          solves=solves, rows=rows, lane=lane)
+
+
+def _rests(inp: RoundInputs) -> tuple[bool, int | None]:
+    """Is the robot at rest at its goal for good (its committed trajectory
+    stays within ``REST`` of it from t_commit on), and would the range rows
+    of its first option (``near[0]``, the one a round prefers) let it stay
+    there? Then the round's plan would be the committed one near that
+    robot, up to a creep of less than ``REST``; so it is kept, and nothing
+    is solved. Both tests are bounds over whole pieces
+    (``corridor.furthest``), never samples; a robot that fails them plans as
+    usual. Keeping the committed trajectory is always safe (docs/safety.md),
+    so safety does not rest on this rule. Returns (whether it rests, the
+    robot it stays near)."""
+    t0 = inp.t_commit
+    if furthest(inp.committed, t0, inp.goal) > REST:
+        return False, None
+    if not inp.near:
+        return True, None
+    robot, traj, reach = inp.near[0]
+    cfg = inp.config
+    # decide grants keep_reach within goal_tolerance of the goal
+    keep = cfg.keep_reach and REST <= cfg.goal_tolerance
+    if holds_at_rest(inp.goal, REST, traj, t0, reach, keep):
+        return True, robot
+    return False, None
 
 
 def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,

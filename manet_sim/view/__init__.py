@@ -27,7 +27,7 @@ VIEW_FILE = "view.html"
 PLANS_FILE = "plans.csv"
 COEFS = ("c0x", "c0y", "c1x", "c1y", "c2x", "c2y", "c3x", "c3y")
 KINDS = ("BEACON", "SYNC", "PLAN")
-STATUSES = ("ok", "relaxed", "kept", "blocked", "fallback", "braking", "failed")
+STATUSES = ("ok", "relaxed", "kept", "blocked", "rest", "fallback", "braking", "failed")
 MARK = "/*RUN-DATA*/"
 
 

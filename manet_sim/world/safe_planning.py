@@ -337,7 +337,7 @@ class SafeRoundPlanner(TreeView):
             return
         self.log.revised += 1
         w.decision = decision
-        if decision.trajectory is w.committed:
+        if decision.trajectory is w.committed and decision.status != "rest":
             self._own_near = w.own_near
         else:
             self._own_near = None if decision.near is None else self.team[decision.near].id
@@ -566,7 +566,8 @@ class SafeRoundPlanner(TreeView):
         if overrun:
             decision = RoundDecision("kept", agent.kinematics.trajectory[me],
                                      avoided=decision.avoided, solves=decision.solves)
-        kept = decision.trajectory is agent.kinematics.trajectory[me]
+        # a resting robot keeps its trajectory but says whom it now stays near
+        kept = decision.trajectory is agent.kinematics.trajectory[me] and decision.status != "rest"
         window = _Window(k, frozenset(nb.index for nb in inputs.neighbours
                                       if nb.previous is not None),
                          t_start, t_commit, access, decision, own, self._own_near, seconds)
