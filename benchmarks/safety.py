@@ -22,7 +22,10 @@ swaps of 6, 9 and 12 robots with layout seeds 7-16, circle swaps of 6 and
 12, crossing columns of 4 and 12, grid flips of 4 and 16 and head-on files
 of 4 and 12, under every fault but the brake. They have their own tables
 and summary rows and are left out of the totals (``--no-held-out`` skips
-them).
+them). The held-out random swaps of 12 then run again under delays and
+jitter with ten other seeds each for the radio's draws (``RADIO_SEEDS``):
+one seed per layout is a sample, and this table says how often a run
+stalls or collides over more of them. It is left out of the totals too.
 
 The same layout under `direct` (straight to the goal, collisions ignored)
 runs once per case with no fault: its travel time is the lower bound the
@@ -74,13 +77,17 @@ class Case:
     count: int
     seed: int = 0  # the scenario's seed, and the layout's for random-swap
     held_out: bool = False  # not one of the layouts the planner was worked out on
+    radio_seed: int | None = None  # the scenario's seed, if not ``seed`` (RADIO_SEEDS)
 
     @property
     def label(self) -> str:
-        return f"{self.family}/{self.count}" + (f"/s{self.seed}" if self.seed else "")
+        return (f"{self.family}/{self.count}" + (f"/s{self.seed}" if self.seed else "")
+                + (f"/r{self.radio_seed}" if self.radio_seed is not None else ""))
 
     @property
     def section(self) -> str:
+        if self.radio_seed is not None:
+            return f"{self.family} (held out, radio seeds {RADIO_SEED_RANGE})"
         return self.family + (" (held out)" if self.held_out else "")
 
 
@@ -96,6 +103,15 @@ HELD_OUT = ([Case("random-swap", n, s, held_out=True) for n in (6, 9, 12) for s 
             + [Case(family, n, held_out=True) for family, sizes in
                (("circle-swap", (6, 12)), ("crossing-columns", (4, 12)), ("grid-flip", (4, 16)),
                 ("head-on", (4, 12))) for n in sizes])
+
+# the held-out random swaps of 12 again under delays and jitter, each with
+# ten other seeds for the radio's draws: how often a run stalls or collides
+# where the suite's one seed per layout did not (their own table, not in the
+# totals)
+RADIO_SEED_RANGE = "20-29"
+RADIO_FAULTS = ("delay 1-20 ms", "jitter exp 20 ms")
+RADIO_SEEDS = [Case("random-swap", 12, s, held_out=True, radio_seed=r)
+               for s in range(7, 17) for r in range(20, 30)]
 
 
 def faults(case: Case, direct_s: float) -> dict[str, dict]:
@@ -128,7 +144,8 @@ def scenario(case: Case, overrides: dict, *, algorithm: str = "adaptive",
     layout = {"generate": case.family, "count": case.count, "spacing": SPACING}
     if case.family == "random-swap":
         layout["seed"] = case.seed
-    doc.update(name=f"safety-{case.family}-{case.count}", seed=case.seed, algorithm=algorithm,
+    seed = case.seed if case.radio_seed is None else case.radio_seed
+    doc.update(name=f"safety-{case.family}-{case.count}", seed=seed, algorithm=algorithm,
                robots=layout, time={"t_max": t_max}, planner={"profile": profile})
     for dotted_key, value in overrides.items():
         *path, last = dotted_key.split(".")
@@ -239,7 +256,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.quick or c.count <= 8]
     if not args.quick and not args.no_held_out:
-        cases += HELD_OUT
+        cases += HELD_OUT + RADIO_SEEDS
     if args.only:
         family, _, n = args.only.partition("/")
         cases = [c for c in cases if c.family == family and (not n or str(c.count) == n)]
@@ -262,7 +279,8 @@ def main(argv=None) -> int:
         for c, d in bound.items():
             t_max = round(3 * d + 20, 1)
             for name, overrides in faults(c, d).items():
-                if args.quick and name not in QUICK_FAULTS or c.held_out and name == BRAKE:
+                if args.quick and name not in QUICK_FAULTS or c.held_out and name == BRAKE \
+                        or c.radio_seed is not None and name not in RADIO_FAULTS:
                     continue
                 jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
         print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
@@ -326,6 +344,9 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
                 rs = [recs[k] for k in keys]
                 ds = [bound[k[0]] for k in keys]
                 seeds = f" ({len(group)} seeds)" if len(group) > 1 else ""
+                if group[0].radio_seed is not None:
+                    seeds = (f" ({len({c.seed for c in group})} layouts x "
+                             f"{len({c.radio_seed for c in group})} radio seeds)")
                 rows.append(row(f"{fam}/{n}{seeds}", fault, rs, ds))
                 fam_recs += rs
                 fam_direct += ds
@@ -333,6 +354,8 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         sections.append((fam, rows))
         kept = [(r, d) for r, d, k in zip(fam_recs, fam_direct, fam_keys) if k != BRAKE]
         summary_rows.append(row(fam, "all (coast)", *map(list, zip(*kept))))
+        if fam.endswith("radio seeds " + RADIO_SEED_RANGE + ")"):
+            continue  # its own table: the same layouts again
         if fam.endswith("(held out)"):
             held_recs += kept
         else:
@@ -352,7 +375,10 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     command = "python benchmarks/safety.py" + "".join(
         f" {shlex.quote(a)}" for a in (sys.argv[1:] if argv is None else argv))
     ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
-           f"{args.workers} workers; cases: {', '.join(c.label for c in bound)}")
+           f"{args.workers} workers; cases: "
+           f"{', '.join(c.label for c in bound if c.radio_seed is None)}"
+           + (f", and the held-out random-swap/12 layouts again with radio seeds "
+              f"{RADIO_SEED_RANGE}" if any(c.radio_seed is not None for c in bound) else ""))
     head = COLUMNS
     for fam, rows in sections:
         print(f"\n## {fam}\n\n{text_table(head, rows)}")
@@ -364,7 +390,9 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
               f"{text_table(PAPER16_HEAD, paper16)}")
     bad = []
     for (c, fault), r in recs.items():
-        where = f"{c.section} N={c.count} seed={c.seed} fault={fault!r}"
+        where = (f"{c.section} N={c.count} seed={c.seed}"
+                 + (f" radio seed={c.radio_seed}" if c.radio_seed is not None else "")
+                 + f" fault={fault!r}")
         if r["error"]:
             bad.append(f"ERROR      {where}: {r['error']}")
             continue

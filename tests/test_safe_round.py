@@ -40,6 +40,33 @@ def test_a_plan_ends_at_rest_within_its_limits_and_its_leash():
     assert p[-1, 0] > 0.8  # it does go towards the goal
 
 
+@pytest.mark.parametrize("knots", [4, 8])
+def test_a_turning_plan_and_its_bernstein_points_keep_within_the_leash(knots):
+    # the length bounded is that of p0, b1, P2..P_m (core.corridor): the
+    # curve from any moment on, and every Bernstein point, stay within it
+    from manet_sim.core.bezier import mul, piece_map
+    rng = np.random.default_rng(11)
+    bound = 0
+    for _ in range(30):
+        heading = rng.uniform(0, 2 * np.pi)
+        v0 = rng.uniform(0.3, 1.0) * np.array([np.cos(heading), np.sin(heading)])
+        goal = rng.uniform(-6, 6, 2)
+        pb = Problem(0.0, np.zeros(2), v0, np.zeros(2), goal, 2.0, knots, 1.0, 1.0, R,
+                     leash=1.1)
+        sol = solve(pb)
+        assert sol.ok
+        traj = sol.trajectory
+        p = dense(traj, 0.0, 2.0)[0]
+        step = np.hypot(*np.diff(p, axis=0).T)
+        rest = step[::-1].cumsum()[::-1]  # the length still to go from each sample
+        assert rest.max() <= 1.1 + 1e-6
+        points = np.vstack([mul(piece_map(0.0, b - a), c)
+                            for a, b, c in zip(traj.breaks[:-1], traj.breaks[1:], traj.coefs)])
+        assert np.hypot(*points.T).max() <= 1.1 + 1e-6
+        bound += rest.max() > 1.0  # the leash binds in many of these
+    assert bound >= 5
+
+
 def crossing_pair():
     """Two committed trajectories that cross the same point 1.5 s apart."""
     a = direct_trajectory([-2.0, 0.0], [2.0, 0.0], 1.0, 1.0, t0=0.0)

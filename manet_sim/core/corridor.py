@@ -8,9 +8,16 @@ the free control points and exact over whole intervals (Bernstein points,
 ``core.bezier``), never sampled:
 
 * speed and acceleration within inscribed polygons of the limit discs;
-* the plan no longer than ``leash`` (its control polygon's length, which
-  bounds the curve's, so that from any moment on the rest of the plan stays
-  within ``leash`` of where the robot is; ``docs/safety.md`` says why);
+* the plan no longer than ``leash``, so that from any moment on the rest of
+  the plan stays within ``leash`` of where the robot is (``docs/safety.md``
+  says why). The length bounded is that of the polygon p0, b1, P2, P3, ...,
+  P_m: the start, the first piece's second Bernstein point (on the edge
+  P1 P2), then the B-spline control points up to the last distinct one.
+  The pieces' Bernstein polygons cut its corners (each piece's end point is
+  the midpoint of a chord across the corner at a control point), so they,
+  and the curve inside them, are no longer; and every Bernstein point lies
+  on them, within that length of p0. Only the edges from P2 on move with
+  the free points: one length unknown per free point;
 * on its side of each separating line (``core.separation``) with ``margin``;
 * within the radio reach of the robot it must stay near, inside an
   inscribed polygon (hard, or with one slack variable when ``soft_near``).
@@ -126,7 +133,7 @@ class _Structure:
     acc_w: np.ndarray       # (A, F) acceleration at segment ends from X
     acc_g: np.ndarray       # (A, 3)
     acc_gram: np.ndarray
-    edge_g: np.ndarray      # (E', 3) fixed parts of the control polygon's edges
+    edge_g: np.ndarray      # (E', 3) fixed parts of the leash polygon's edges
     moved: np.ndarray       # (E',) bool: edges the free points move
     length_x: np.ndarray    # (E, K, 2F) X part of the edge-length rows (moved edges)
 
@@ -167,9 +174,11 @@ def _structure(knots: int, h: float) -> _Structure:
     bz0 = piece_map(0.0, h)
     pos = np.vstack([mul(bz0, q) for q in seg])
     accw = np.vstack([mul(acc, q) for q in seg])
-    inner = np.arange(len(pos) - 1)
-    inner = inner[inner % 4 != 3]
-    edges = pos[inner + 1] - pos[inner]
+    # the leash's polygon: p0, the first piece's second Bernstein point, then
+    # the B-spline control points from the third to the last distinct one
+    # (the module's docstring says why its length bounds the plan's)
+    corners = np.vstack([pos[:2], g[2:m + 1]])
+    edges = corners[1:] - corners[:-1]
     moved = np.any(edges[:, :nfree] != 0.0, axis=1)
     pos_w = pos[:, :nfree]
     acc_w = accw[:, :nfree]
@@ -560,7 +569,7 @@ def _common(pb: Problem, st: _Structure, g0: np.ndarray, q0: np.ndarray, soft: b
     const = np.einsum("rkd,kd->r", st.limit_g, g0)
     limit = np.where(st.limit_speed, pb.max_speed, pb.max_accel)
     rows.append(limit_rows, limit * _INNER - const, sides=SIDES)
-    if leashed:  # the plan's length, bounded by its control polygon's: docs/safety.md
+    if leashed:  # the plan's length, bounded by its leash polygon's (module docstring)
         eo = np.einsum("ek,kd->ed", st.edge_g, g0)
         fixed_length = float(np.hypot(eo[~st.moved, 0], eo[~st.moved, 1]).sum())
         rows.append(leash_rows, -_const(eo[st.moved]).reshape(-1), sides=SIDES)
