@@ -171,7 +171,12 @@ def _payload(value, out: list, seen: dict) -> None:
     """Append one payload field's bytes to ``out``, exactly (floats by their
     bits); ``seen`` keeps each trajectory's bytes by id (PLANs are sent
     again; the trace holds every trajectory, so no id is reused meanwhile)."""
-    if hasattr(value, "breaks") and hasattr(value, "coefs"):  # a Trajectory
+    kind = type(value)
+    if kind is float:  # the common fields first: the same bytes as below
+        out.append(_DOUBLE(value))
+    elif kind is int or kind is str or value is None:
+        out.append(repr(value).encode())
+    elif hasattr(value, "breaks") and hasattr(value, "coefs"):  # a Trajectory
         found = seen.get(id(value))
         if found is None:
             found = seen[id(value)] = (np.ascontiguousarray(value.breaks, dtype="<f8").tobytes()
@@ -210,10 +215,14 @@ def _hash_log(trace: Trace, payloads: bool) -> str:
                     _payload(getattr(message, name), out, seen)
             body = done[id(message)] = b"".join(out)
         n = len(receivers)
+        if np.ndim(delays) == 0:  # one delay for all: the same sum, once
+            arrivals = _DOUBLE(float(t) + float(delays)) * n
+        else:
+            arrivals = (t + np.asarray(delays, dtype=float)).astype("<f8").tobytes()
         h.update(b"".join((
             _HEAD(t, src), body,
             np.asarray(receivers, dtype="<i8").tobytes(),
-            (t + np.broadcast_to(np.asarray(delays, dtype=float), (n,))).astype("<f8").tobytes(),
+            arrivals,
             np.zeros(n, bool).tobytes() if lost is None else np.asarray(lost, bool).tobytes())))
     return h.hexdigest()
 
