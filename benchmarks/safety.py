@@ -331,6 +331,7 @@ PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", 
 
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     families = list(dict.fromkeys(c.section for c in bound))
+    radio_sections = {c.section for c in bound if c.radio_seed is not None}
     sections, summary_rows = [], []
     all_recs, held_recs = [], []
     for fam in families:
@@ -354,7 +355,7 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         sections.append((fam, rows))
         kept = [(r, d) for r, d, k in zip(fam_recs, fam_direct, fam_keys) if k != BRAKE]
         summary_rows.append(row(fam, "all (coast)", *map(list, zip(*kept))))
-        if fam.endswith("radio seeds " + RADIO_SEED_RANGE + ")"):
+        if fam in radio_sections:
             continue  # its own table: the same layouts again
         if fam.endswith("(held out)"):
             held_recs += kept

@@ -393,14 +393,23 @@ def holds_at_rest(goal: np.ndarray, slack: float, traj: Trajectory, t0: float, r
     end = traj.end_position
     spread = furthest(traj, t0, end) + slack
     moves = moves_after(traj, t0)
-    bound = max(reach - (Problem.range_margin if moves else Problem.range_margin_rest), 0.0)
     rel = np.asarray(goal, float) - end
     e = _towards(rel)
     here = float((e[:, 0] * rel[0] + e[:, 1] * rel[1]).max()) + spread
-    if here <= bound * _INNER:
-        return True
-    # keep_reach grows the polygon to hold an arrived robot where it is
-    return keep_reach and not moves and here + KEEP_SLACK <= max(reach - KEEP_EDGE, 0.0) * _INNER
+    margin = Problem.range_margin if moves else Problem.range_margin_rest
+    return here <= _reach_bound(reach, margin, here if keep_reach and not moves else None)
+
+
+def _reach_bound(reach: float, margin: float, here: float | None) -> float:
+    """The range polygon's bound: its inner radius, ``margin`` inside the
+    reach. With keep_reach (``here``: how far out the robot is now, along
+    the polygon's normals) it is grown just enough to hold the robot where
+    it is, if it then stays KEEP_EDGE inside the reach: the robot may stay
+    (and is never pushed away: a polygon that cannot hold it is not grown)."""
+    bound = max(reach - margin, 0.0) * _INNER
+    if here is not None and here + KEEP_SLACK <= max(reach - KEEP_EDGE, 0.0) * _INNER:
+        bound = max(bound, here + KEEP_SLACK)
+    return bound
 
 
 def furthest(traj: Trajectory, t0: float, point: np.ndarray) -> float:
@@ -442,18 +451,14 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     for traj, reach in near:
         moves = moves_after(traj, pb.t0)
         margin = pb.range_margin if moves else pb.range_margin_rest
-        bound = max(reach - margin, 0.0) * _INNER
         e = _towards(np.asarray(pb.goal, float) - traj.end_position)
         j, bz, w, centre, tails = _NEAR.get((traj,), (pb.t0, pb.knots, pb.horizon),
                                             lambda: _near_geometry(pb, st, traj))
+        here = None
         if pb.keep_reach and not moves:
-            # the polygon grown just enough to hold where the robot is now, if
-            # it then stays 1 mm inside the reach: it may stay where it is (and
-            # is never pushed away: a polygon that cannot hold it is not grown)
             off0 = pb.position[None, :] - centre
             here = float((off0[:, None, 0] * e[None, :, 0] + off0[:, None, 1] * e[None, :, 1]).max())
-            if here + KEEP_SLACK <= max(reach - KEEP_EDGE, 0.0) * _INNER:
-                bound = max(bound, here + KEEP_SLACK)
+        bound = _reach_bound(reach, margin, here)
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
         x = _polygon_x(w, e).reshape(-1, 2 * f)

@@ -130,7 +130,7 @@ def sorted_unique(ts: np.ndarray) -> np.ndarray:
 
 
 def behind_share(move_a: np.ndarray, move_b: np.ndarray, share: float) -> np.ndarray:
-    """b's part of a line's slack beyond threshold, given how far each
+    """b's part of a line's slack beyond threshold (numbers or arrays), given how far each
     committed plan moves along the line's normal n (from a's side towards
     a) between the start of the lines and its rest: a half, plus up to
     ``share`` when both move along +n (b follows a), minus up to ``share``
@@ -315,8 +315,8 @@ def _halved(a: Trajectory, b: Trajectory, r_a: float, r_b: float, need: float,
             stack += [(mid, u1, depth + 1), (u0, mid, depth + 1)]
             continue
         n = z / dist
-        w = float(behind_share(np.array([move_a[0] * n[0] + move_a[1] * n[1]]),
-                               np.array([move_b[0] * n[0] + move_b[1] * n[1]]), share)[0])
+        w = float(behind_share(move_a[0] * n[0] + move_a[1] * n[1],
+                               move_b[0] * n[0] + move_b[1] * n[1], share))
         out.append(Line(u0, u1, n, _split(la[:, 0] * n[0] + la[:, 1] * n[1],
                                           lb[:, 0] * n[0] + lb[:, 1] * n[1],
                                           r_a, r_b, threshold, w)))

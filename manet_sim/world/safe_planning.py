@@ -337,10 +337,7 @@ class SafeRoundPlanner(TreeView):
             return
         self.log.revised += 1
         w.decision = decision
-        if decision.trajectory is w.committed and decision.status != "rest":
-            self._own_near = w.own_near
-        else:
-            self._own_near = None if decision.near is None else self.team[decision.near].id
+        self._own_near = self._near_after(decision, w.committed, w.own_near)
         plan = Plan(agent.id, w.k, decision.trajectory, near=self._own_near,
                     holds=self._holds(inputs), stalled=self._stalled(), revised=True,
                     goal=self._goal)
@@ -566,13 +563,11 @@ class SafeRoundPlanner(TreeView):
         if overrun:
             decision = RoundDecision("kept", agent.kinematics.trajectory[me],
                                      avoided=decision.avoided, solves=decision.solves)
-        # a resting robot keeps its trajectory but says whom it now stays near
-        kept = decision.trajectory is agent.kinematics.trajectory[me] and decision.status != "rest"
         window = _Window(k, frozenset(nb.index for nb in inputs.neighbours
                                       if nb.previous is not None),
                          t_start, t_commit, access, decision, own, self._own_near, seconds)
-        if not kept:
-            self._own_near = None if decision.near is None else self.team[decision.near].id
+        self._own_near = self._near_after(decision, agent.kinematics.trajectory[me],
+                                          self._own_near)
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
                     holds=self._holds(inputs), stalled=self._stalled(), goal=self._goal)
         self._last_plan = plan
@@ -600,6 +595,14 @@ class SafeRoundPlanner(TreeView):
                         (tuple(waited_for), (access,) if missing else (),
                          decision.avoided + decision.frozen,
                          () if decision.near is None else (decision.near,)))
+
+    def _near_after(self, decision: RoundDecision, committed: Trajectory, before):
+        """Whom the robot's PLANs say it stays near after ``decision``: a kept
+        trajectory keeps its partner; a new plan, or a rest (which keeps the
+        trajectory but chose its partner), names its own."""
+        if decision.trajectory is committed and decision.status != "rest":
+            return before
+        return None if decision.near is None else self.team[decision.near].id
 
     def _holds(self, inputs: RoundInputs) -> tuple:
         """The robots whose previous plans the decision used, heard from
