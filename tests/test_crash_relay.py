@@ -64,3 +64,27 @@ def test_a_run_without_faults_relays_and_revises_nothing():
     s = manet_sim.simulate(manet_sim.load_scenario("scenarios/paper-16-robots.yaml")).summary
     assert s["solver"]["relayed"] == 0
     assert s["solver"]["revised"] == 0
+
+
+def test_a_robot_taken_for_crashed_is_taken_so_until_it_is_heard_again(monkeypatch):
+    # random-swap/12 seed 5, the leader failing at 3.6 s: robot 7 takes it
+    # for crashed near where it comes to rest, searches along the edge of
+    # its access robot's reach (planner.search), out of sensor range, and
+    # comes back; with nothing left to show the leader near, it planned
+    # through it and collided (0.077 m deep)
+    from manet_sim.world import safe_planning as sp
+    remembered = []
+    original = sp.SafeRoundPlanner._taken_for_crashed
+
+    def spy(self, j, latest_round, k, expected):
+        answer = original(self, j, latest_round, k, expected)
+        if answer and not expected:
+            remembered.append((self.agent.id, self.team[j].id))
+        return answer
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_taken_for_crashed", spy)
+    s = manet_sim.simulate(manet_sim.load_scenario(
+        _generated("random-swap", 12, 5, 3.6, 1))).summary
+    assert s["robots_failed"] == [1]
+    assert (7, 1) in remembered  # only the memory showed robot 1 near robot 7
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])

@@ -4,6 +4,7 @@ may stay near, and three layouts whose last robot used to wait for ever
 
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 import manet_sim
@@ -47,3 +48,30 @@ def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     assert s["collisions"] == 0
     assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
     assert s["comm_failure_pct"] <= 1.0  # issue 13's bar for comm failure
+
+
+# Robot 5's goal is 3.4 m from robot 2, its access robot, and 2.9 m from
+# robot 4, which is the only robot that reaches it; where robot 2's reach
+# holds robot 5 nearest its goal, robot 4 is 3.13 m away, just out of radio
+# range (docs/safety.md, Connectivity stalls)
+EDGE = [{"id": 1, "start": [2.59, -0.27], "goal": [2.59, -0.27]},
+        {"id": 2, "start": [0.0, 0.0], "goal": [0.0, 0.0]},
+        {"id": 3, "start": [4.3, 1.7], "goal": [4.3, 1.7]},
+        {"id": 4, "start": [3.315, 4.34], "goal": [3.315, 4.34]},
+        {"id": 5, "start": [-1.2, 1.8], "goal": [0.59, 3.348]}]
+
+
+@pytest.mark.parametrize("search", [True, False])
+def test_a_robot_held_at_the_edge_of_reach_searches_along_it_for_the_relay_it_needs(search):
+    doc = {"name": "edge", "leader": 1, "seed": 0, "algorithm": "adaptive",
+           "robot_defaults": {"radius": 0.15}, "time": {"t_max": 40.0},
+           "planner": {"search": search}, "robots": EDGE}
+    result = manet_sim.simulate(manet_sim.load_scenario(doc))
+    s = result.summary
+    assert s["collisions"] == 0 and s["comm_failure_pct"] == 0.0
+    arrival = s["robots"][4]["arrival_s"]
+    if search:
+        assert arrival is not None  # it found robot 4 and handed over to it
+    else:
+        end = result.trace.pos[-1][4]
+        assert arrival is None and np.hypot(*(end - np.array([3.315, 4.34]))) > 3.0

@@ -499,3 +499,23 @@ def test_a_robot_at_rest_at_its_goal_keeps_its_plan_unsolved_only_while_the_roun
     assert round_(at_goal, edge).status == "rest"
     d = round_(at_goal, edge, config=dataclasses.replace(cfg, keep_reach=False))
     assert d.status != "rest" and d.solves >= 1
+
+
+def test_a_search_sweeps_each_way_further_each_time_and_turns_by_whole_polygon_sides():
+    from manet_sim.core.corridor import SIDES, _towards
+    from manet_sim.core.safe_round import SEARCH_HOLD, search_goal, search_turn
+    turns = [search_turn(r) for r in range(400)]
+    sweeps = [t for i, t in enumerate(turns) if i == 0 or t != turns[i - 1]]
+    assert sweeps[:6] == [1, -1, 2, -2, 3, -3]
+    assert turns[:SEARCH_HOLD + 5] == [1] * (SEARCH_HOLD + 4) + [-1]  # held longer further out
+    assert turns.count(-2) >= SEARCH_HOLD + 8
+    assert max(map(abs, turns)) == SIDES // 2 and sweeps[SIDES] == 1  # half the polygon, then again
+    pivot, goal = np.array([1.0, -2.0]), np.array([1.7, 1.4])
+    for turn in (1, -1, 3, SIDES // 2):
+        aim = search_goal(goal, pivot, turn)
+        assert np.hypot(*(aim - pivot)) == pytest.approx(np.hypot(*(goal - pivot)), abs=1e-12)
+        # the range polygon turned towards the new aim is the same polygon,
+        # so a robot held at its corner stays inside it while it moves on
+        old, new = _towards(goal - pivot), _towards(aim - pivot)
+        assert np.abs(new @ old.T).max(axis=1) == pytest.approx(np.ones(SIDES), abs=1e-12)
+    assert not np.allclose(search_goal(goal, pivot, 1), goal)

@@ -32,7 +32,7 @@ from typing import Literal
 
 import numpy as np
 
-from .corridor import Problem, Solution, furthest, holds_at_rest, solve, solve_each
+from .corridor import SIDES, Problem, Solution, furthest, holds_at_rest, solve, solve_each
 from .memo import IdentityMemo
 from .separation import canonical, canonical_request, prefetch
 from .trajectory import Trajectory, resting
@@ -393,3 +393,36 @@ def _lane_point(start: np.ndarray, goal: np.ndarray, p0: np.ndarray,
 def _with(pb: Problem, **changes) -> Problem:
     import dataclasses
     return dataclasses.replace(pb, **changes)
+
+
+
+# planner.search: a robot held at the edge of its access robot's reach,
+# short of its goal, sweeps along that edge to find a relay (docs/safety.md,
+# Connectivity stalls). It turns its goal about the robot it stays near by
+# whole sides of the range polygon, which the polygon (a corner towards the
+# goal, corridor._towards) maps onto itself: the robot, held at one corner,
+# moves along the polygon's edges to another and never leaves the polygon.
+SEARCH_HOLD = 4     # rounds a sweep aims at its corner, plus four per side it turns
+
+
+def search_turn(rounds: int) -> int:
+    """Sides of the range polygon (positive: counter-clockwise) that a search
+    turns the goal by after ``rounds`` rounds of it: sweeps of one, two, three
+    ... sides, first one way and then the other, each held longer the
+    further it goes, up to half the polygon; then from one side again."""
+    m = 1
+    while True:
+        for sign in (1, -1):
+            hold = SEARCH_HOLD + 4 * m
+            if rounds < hold:
+                return sign * m
+            rounds -= hold
+        m = m % (SIDES // 2) + 1
+
+
+def search_goal(goal: np.ndarray, pivot: np.ndarray, turn: int) -> np.ndarray:
+    """``goal`` turned about ``pivot`` by ``turn`` sides of the range polygon."""
+    angle = 2 * np.pi * turn / SIDES
+    c, s = np.cos(angle), np.sin(angle)
+    d = np.asarray(goal, float) - pivot
+    return pivot + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])

@@ -264,16 +264,16 @@ PROFILE_DEFAULTS = {
     "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
-              "keep_reach": False, "lane": 0.0, "follow_share": 0.0},
+              "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
               "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
-              "keep_reach": False, "lane": 0.0, "follow_share": 0.0},
+              "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
-             "keep_reach": True, "lane": 1.6, "follow_share": 0.4},
+             "keep_reach": True, "lane": 1.6, "follow_share": 0.4, "search": True},
 }
 
 
@@ -338,6 +338,11 @@ class PlannerConfig:
         "it is in radio reach of a resting robot it stays near, though closer to the edge "
         "than the 2 cm a plan keeps (never closer than 1 mm), so that it stays a relay "
         "others can use (docs/model.md)")
+    search: bool = _profiled(
+        "search: `safe` only: a robot that has come no nearer its goal for 12 rounds, held "
+        "at the edge of a resting access robot's reach with its goal beyond it and no relay "
+        "in range that reaches the goal, sweeps along that edge, further each time, until "
+        "one comes in range (`adaptive`; docs/safety.md)")
     lane: float = _profiled(
         "lane: m; `safe` only: a robot whose straight run to its goal meets those of three "
         "or more neighbours aims along a lane, its start-to-goal line moved up to this far "

@@ -38,12 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 import simpy
 
-from ..core.corridor import moves_after
+from ..core.corridor import Problem, moves_after
 from ..core.messages import Plan
 from ..core.ordering import Rank, plans_before
 from ..core.separation import canonical
 from ..core.safe_round import THRESHOLD, Neighbour, RoundDecision, RoundInputs, SafeConfig, \
-    decide
+    decide, search_goal, search_turn
 from ..core.trajectory import Trajectory, resting
 from ..trace import RoundLog
 from .planning import TreeView, handover_candidates
@@ -52,6 +52,7 @@ KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
 STALLED_ROUNDS = 4  # rounds without getting nearer the goal before deeper relays are tried
 STALL_PROGRESS = 0.01  # m nearer the goal that counts as progress
+SEARCH_AFTER = 3 * STALLED_ROUNDS  # rounds without getting nearer the goal before a search
 RECENT_BEACON = 0.5  # rounds; a beacon heard this recently shows the robot was in range
 ANSWER_COPIES = 2  # times an answer is sent
 RESEND_GAP = 0.05  # s between two answers to PLANs that did not hold this robot's
@@ -149,7 +150,10 @@ class SafeRoundPlanner(TreeView):
         self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
         self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
+        self._crashed: dict[int, int] = {}  # robot -> its newest round, when taken for crashed
+        self._searching: tuple | None = None  # (access robot, first round) of a search
         self._gap = np.inf  # from the goal at this round's commit instant
+        self._aim = np.asarray(agent.spec.goal, float)  # what this round makes for (_search)
         self._revised_round: dict[int, int] = {}  # robot -> newest round whose PLAN came revised
         self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
         self._window: _Window | None = None  # the round decided and not yet committed
@@ -485,6 +489,38 @@ class SafeRoundPlanner(TreeView):
             self.agent, self._index_of, self.cfg.handover,
             lambda j: j != access and self.near_of.get(j) != me, not_below)
 
+    def _search(self, k: int, access: int | None) -> np.ndarray:
+        """Where this round makes for: the goal, or under ``planner.search`` a
+        point along the edge of the access robot's reach. A robot searches
+        when it has come no nearer its goal for SEARCH_AFTER rounds, its
+        access robot rests, the goal lies beyond that robot's reach, and no
+        relay it could hand over to reaches the goal: then the range
+        constraint holds it at the point of the edge nearest the goal, and
+        the relay it needs may be just out of radio range along that edge
+        (``core.safe_round.search_turn``; docs/safety.md)."""
+        goal = np.asarray(self.agent.spec.goal, float)
+        searching, self._searching = self._searching, None
+        if not self.cfg.search or self.algorithm != "adaptive" or access is None or \
+                k - self._closest[1] < SEARCH_AFTER or self._gap <= self.config.goal_tolerance:
+            return goal
+        traj = self._newest(access, k)
+        if traj is None or moves_after(traj, self.env.now):
+            return goal
+        pivot = traj.state(traj.t_end)[0]
+        reach = min(self.agent.spec.params.comm_range,
+                    self.team[access].spec.params.comm_range) - Problem.range_margin_rest
+        near_goal = reach + self.config.goal_tolerance
+        if float(np.hypot(*(goal - pivot))) <= near_goal:
+            return goal  # the reach does not hold it: something else does
+        for j in self._relays(access):
+            info = self.agent.neighbours.get(self.team[j].id)
+            if info is not None and info.position is not None and \
+                    float(np.hypot(*(np.asarray(info.position) - goal))) <= near_goal:
+                return goal  # a relay that reaches the goal: hand over to it
+        # a sweep about another access robot starts again from one side
+        self._searching = searching if searching and searching[0] == access else (access, k)
+        return search_goal(goal, pivot, search_turn(k - self._searching[1]))
+
     def _newest(self, j: int, k: int) -> Trajectory | None:
         """Robot j's plan of round k if heard, else its newest older one."""
         rounds = self.plans.get(j)
@@ -548,6 +584,7 @@ class SafeRoundPlanner(TreeView):
         if gap < self._closest[0] - STALL_PROGRESS:
             self._closest = (gap, k)
         self._gap = gap
+        self._aim = self._search(k, access)
         inputs = self._inputs(k, t_start, t_commit, access)
         started = time.perf_counter()
         decision = decide(inputs)
@@ -641,6 +678,20 @@ class SafeRoundPlanner(TreeView):
                 return False
         return True
 
+    def _taken_for_crashed(self, j: int, latest_round: int, k: int, expected: bool) -> bool:
+        """Should robot j, whose plan of round k - 1 is missing, have been
+        heard? ``expected`` says so from this round's signs. A robot taken for
+        crashed (expected, and silent for ``frozen_after`` rounds) is taken so
+        until a newer plan of it comes: it may lie within radio range without
+        a sound after every other sign is gone (its relays' word, this
+        robot's own positions of then), and a silent robot is never harmless
+        (docs/safety.md, Crash)."""
+        if expected:
+            if k - 1 - latest_round >= self.cfg.frozen_after:
+                self._crashed[j] = latest_round
+            return True
+        return self._crashed.get(j) == latest_round
+
     def _inputs(self, k: int, t_start: float, t_commit: float,
                 access: int | None) -> RoundInputs:
         agent = self.agent
@@ -679,6 +730,8 @@ class SafeRoundPlanner(TreeView):
                 # a neighbour of it says it fell silent where it should have been
                 # heard (its relay came this round or the last)
                 expected = relayed_silent = self.silent.get(j, -np.inf) >= t_start - self.time.Tc
+            if missing and latest is not None:
+                expected = self._taken_for_crashed(j, latest_round, k, expected)
             if relayed and expected:
                 previous = None
             neighbours.append(Neighbour(
@@ -702,7 +755,7 @@ class SafeRoundPlanner(TreeView):
                     if k not in self.plans.get(j, {}) and traj.t_end > t_commit and not deeper:
                         reach -= STALE_REACH
                     near.append((j, traj, reach))
-        return RoundInputs(me, k, t_commit, own, np.asarray(agent.spec.goal, float),
+        return RoundInputs(me, k, t_commit, own, self._aim,
                            params.radius, params.max_speed, params.max_accel,
                            tuple(sorted(neighbours, key=lambda nb: nb.index)), tuple(near),
                            self.config, np.asarray(agent.spec.start, float), self._lane)
