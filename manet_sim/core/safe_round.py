@@ -395,7 +395,6 @@ def _with(pb: Problem, **changes) -> Problem:
     return dataclasses.replace(pb, **changes)
 
 
-
 # planner.search: a robot held at the edge of its access robot's reach,
 # short of its goal, sweeps along that edge to find a relay (docs/safety.md,
 # Connectivity stalls). It turns its goal about the robot it stays near by

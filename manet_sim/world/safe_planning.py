@@ -153,7 +153,6 @@ class SafeRoundPlanner(TreeView):
         self._crashed: dict[int, int] = {}  # robot -> its newest round, when taken for crashed
         self._searching: tuple | None = None  # (access robot, first round) of a search
         self._gap = np.inf  # from the goal at this round's commit instant
-        self._aim = np.asarray(agent.spec.goal, float)  # what this round makes for (_search)
         self._revised_round: dict[int, int] = {}  # robot -> newest round whose PLAN came revised
         self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
         self._window: _Window | None = None  # the round decided and not yet committed
@@ -329,7 +328,7 @@ class SafeRoundPlanner(TreeView):
             return
         if not self._endangered(w):
             return
-        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access)
+        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access, w.aim)
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
@@ -584,8 +583,7 @@ class SafeRoundPlanner(TreeView):
         if gap < self._closest[0] - STALL_PROGRESS:
             self._closest = (gap, k)
         self._gap = gap
-        self._aim = self._search(k, access)
-        inputs = self._inputs(k, t_start, t_commit, access)
+        inputs = self._inputs(k, t_start, t_commit, access, self._search(k, access))
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
@@ -602,7 +600,8 @@ class SafeRoundPlanner(TreeView):
                                      avoided=decision.avoided, solves=decision.solves)
         window = _Window(k, frozenset(nb.index for nb in inputs.neighbours
                                       if nb.previous is not None),
-                         t_start, t_commit, access, decision, own, self._own_near, seconds)
+                         t_start, t_commit, access, decision, own, self._own_near, seconds,
+                         inputs.goal)
         self._own_near = self._near_after(decision, agent.kinematics.trajectory[me],
                                           self._own_near)
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
@@ -693,7 +692,7 @@ class SafeRoundPlanner(TreeView):
         return self._crashed.get(j) == latest_round
 
     def _inputs(self, k: int, t_start: float, t_commit: float,
-                access: int | None) -> RoundInputs:
+                access: int | None, aim: np.ndarray) -> RoundInputs:
         agent = self.agent
         me = agent.index
         params = agent.spec.params
@@ -755,7 +754,7 @@ class SafeRoundPlanner(TreeView):
                     if k not in self.plans.get(j, {}) and traj.t_end > t_commit and not deeper:
                         reach -= STALE_REACH
                     near.append((j, traj, reach))
-        return RoundInputs(me, k, t_commit, own, self._aim,
+        return RoundInputs(me, k, t_commit, own, aim,
                            params.radius, params.max_speed, params.max_accel,
                            tuple(sorted(neighbours, key=lambda nb: nb.index)), tuple(near),
                            self.config, np.asarray(agent.spec.start, float), self._lane)
@@ -774,6 +773,7 @@ class _Window:
     committed: Trajectory    # the trajectory followed until the commit instant
     own_near: object         # whom it stays near, before this round's decision
     seconds: float           # solve time, revisions included
+    aim: np.ndarray          # what the round makes for: the goal, or a search's point
     revising: bool = False
 
 
