@@ -92,7 +92,10 @@ def test_planning_runs_write_their_rounds(tmp_path, capsys):
     assert code == 0 and "solver" in stdout
     rounds = list(csv.DictReader((tmp_path / "o" / "rounds.csv").open()))
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert summary["algorithm"] == "adaptive" and len(rounds) == summary["solver"]["solves"]
+    # every round is a row; a robot resting at its goal solves nothing
+    solved = [r for r in rounds if r["status"] != "rest"]
+    assert summary["algorithm"] == "adaptive" and len(solved) == summary["solver"]["solves"]
+    assert len(rounds) > len(solved)  # robots that arrived rest before the run ends
     assert {"robot", "round", "status", "solve_ms", "iterations", "violation"} <= set(rounds[0])
 
 

@@ -489,6 +489,13 @@ def test_a_robot_at_rest_at_its_goal_keeps_its_plan_unsolved_only_while_the_roun
     d = round_(off, near)
     assert d.status == "ok" and d.solves >= 1
     assert np.hypot(*(d.trajectory.end_position - goal)) < 0.01
+    # 1 mm from it, it rests, unless goal_tolerance is so tight that 1 mm
+    # would be more than a tenth of it: a resting robot has always arrived
+    close = resting(goal + [1e-3, 0.0], 0.0)
+    assert round_(close, near).status == "rest"
+    tight = dataclasses.replace(cfg, goal_tolerance=5e-3)
+    d = round_(close, near, config=tight)
+    assert d.status == "ok" and np.hypot(*(d.trajectory.end_position - goal)) < 1e-3
     # its access robot sets off out of reach: it plans, and follows
     leaving = direct_trajectory([0.0, 0.0], [-2.0, 0.0], 1.0, 1.0, t0=0.0)
     d = round_(at_goal, leaving)

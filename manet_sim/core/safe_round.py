@@ -46,7 +46,8 @@ LANE_AHEAD = 1.5    # m: the point of the lane aimed at lies this far on along t
 LANE_FADE = 0.3     # share of the way over which the offset grows (and, at the end, shrinks)
 LANE_END = 0.5      # m: within this of the end of its way a robot makes for its goal
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
-REST = 1e-4       # m: a committed trajectory that stays this close to the goal rests there (_rests)
+REST = 2e-3       # m: a committed trajectory that stays this close to the goal rests there
+REST_SHARE = 0.1  # ... or within this share of goal_tolerance, if that is less (_rests)
 
 
 @dataclass(frozen=True)
@@ -251,17 +252,25 @@ def _rests(inp: RoundInputs) -> tuple[bool, int | None]:
     so safety does not rest on this rule. Returns (whether it rests, the
     robot it stays near)."""
     t0 = inp.t_commit
-    if furthest(inp.committed, t0, inp.goal) > REST:
+    cfg = inp.config
+    rest = rest_within(cfg.goal_tolerance)
+    if furthest(inp.committed, t0, inp.goal) > rest:
         return False, None
     if not inp.near:
         return True, None
     robot, traj, reach = inp.near[0]
-    cfg = inp.config
     # decide grants keep_reach within goal_tolerance of the goal
-    keep = cfg.keep_reach and REST <= cfg.goal_tolerance
-    if holds_at_rest(inp.goal, REST, traj, t0, reach, keep):
+    keep = cfg.keep_reach and rest <= cfg.goal_tolerance
+    if holds_at_rest(inp.goal, rest, traj, t0, reach, keep):
         return True, robot
     return False, None
+
+
+def rest_within(goal_tolerance: float) -> float:
+    """How close to its goal a committed trajectory must stay for the robot
+    to rest (``_rests``): ``REST``, or a tenth of ``goal_tolerance`` if that
+    is less, so that a resting robot has always arrived."""
+    return min(REST, REST_SHARE * goal_tolerance)
 
 
 def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
