@@ -37,9 +37,10 @@ robots excepted), makespan (travel time of the robots that did not fail)
 over direct, the comm failure share, failed planning rounds and wall time.
 Prints one table per family (rows: N and fault, over seeds), a summary per
 family and the totals, then every run that collided or deadlocked; a
-deadlock line says so when the layout's goals are not connected within the
-radio reach a plan uses near a resting robot, where `adaptive` can finish
-only inside the arrival tolerance. The exit
+deadlock line says so when the goals of the robots that did not fail (a
+failed robot relays nothing) are not connected within the radio reach a plan uses
+near a resting robot, where `adaptive` can finish only inside the arrival
+tolerance; a line before the list counts the robots not arrived each way. The exit
 status is 0 whatever was measured (2 for bad options).
 
 ``--quick`` runs N <= 8 and two faults (none, 10 % loss) as a smoke test;
@@ -133,6 +134,8 @@ def faults(case: Case, direct_s: float) -> dict[str, dict]:
 
 # outside the guarantee (docs/safety.md): reported on their own, not in the totals
 BRAKE = "middle robot fails, brake"
+UNLINKED = (f"the goals of the robots that did not fail are not connected within Rbar - "
+            f"{Problem.range_margin_rest * 100:g} cm, the reach a plan uses at rest")
 
 
 QUICK_FAULTS = ("none", "loss 10%")
@@ -173,10 +176,11 @@ def run(doc: dict) -> dict:
         "collision_pairs": s["collision_pairs"],
         "clearance": (s["min_distance_m"] - radius[pair[0]] - radius[pair[1]]
                       if pair else None),
-        # can `adaptive` finish at all? the goals must be connected within
-        # the reach a plan uses when the robot it stays near rests
+        # can `adaptive` finish at all? the goals of the robots that did not
+        # fail must be connected within the reach a plan uses when the robot it
+        # stays near rests (a failed robot's radio is off: it relays nothing)
         "goals_linked": bool(connected(
-            [r.goal for r in sc.robots],
+            [r.goal for r in sc.robots if r.id not in failed],
             min(r.params.comm_range for r in sc.robots) - Problem.range_margin_rest)),
         "stuck": [r["id"] for r in s["robots"]
                   if r["arrival_s"] is None and r["id"] not in failed],
@@ -402,10 +406,17 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
                        f"least distance - (Ri+Rj) {r['clearance']:.3f} m")
         if r["stuck"]:
             apart = ("" if r["goals_linked"] else
-                     f"; the goals are not connected within Rbar - "
-                     f"{Problem.range_margin_rest * 100:g} cm, the reach a plan uses at rest")
+                     f"; {UNLINKED}")
             bad.append(f"DEADLOCK   {where}: robots {r['stuck']} not arrived by t_max "
                        f"{jobs[(c, fault)]['time']['t_max']:g} s{apart}")
+    stalls = [(len(r["stuck"]), r["goals_linked"]) for r in recs.values()
+              if not r["error"] and r["stuck"]]
+    stall_line = (f"Robots not arrived: {sum(n for n, linked in stalls if linked)} in runs "
+                  "whose surviving robots' goals are connected, "
+                  f"{sum(n for n, linked in stalls if not linked)} in runs where they are not "
+                  f"({UNLINKED}: no plan brings each of them to its goal in reach of the "
+                  "others, so `adaptive` keeps some short of it).")
+    print(f"\n{stall_line}")
     print("\nruns that collided, deadlocked or failed:" if bad
           else "\nno run collided or deadlocked")
     for line in bad:
@@ -430,7 +441,7 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
                       "`scenarios/paper-16-robots.yaml`, `adaptive`, uniform 1-20 ms delays, "
                       f"10 seeds (`manet-sim sweep {SWEEP.relative_to(ROOT)}`):", "",
                       md_table(PAPER16_HEAD, paper16), ""]
-        parts += ["## Runs that collided or deadlocked", ""]
+        parts += ["## Runs that collided or deadlocked", "", stall_line, ""]
         parts += [f"- `{line}`" for line in bad] or ["None."]
         Path(args.markdown).write_text("\n".join(parts) + "\n", encoding="utf-8")
         print(f"wrote {args.markdown}")
