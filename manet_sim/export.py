@@ -147,7 +147,7 @@ def export_mcap(run_dir: Path, path: Path) -> int:
                 if plan is not None and plan.t_end > t:
                     ts = np.linspace(t, plan.t_end, 16)
                     plan_lines.append(lines(fm.LinePrimitiveLineType.LineStrip,
-                                            [point(*q) for q in plan.sample(ts)[0]],
+                                            [point(*q) for q in plan.positions(ts)],
                                             (0.2, 0.2, 0.2, 0.6), 0.015))
             entities.append(fm.SceneEntity(timestamp=stamp, frame_id="world", id="links",
                                            frame_locked=False, lines=[lines(

@@ -64,6 +64,17 @@ def test_sample_and_state_agree():
             assert np.allclose(P[k], p) and np.allclose(V[k], v) and np.allclose(A[k], a)
 
 
+def test_positions_and_velocities_are_the_bits_of_sample():
+    # the hot paths ask for one part alone; it must be sample's, bit for bit,
+    # before the start (resting at the first point), on every piece and after the end
+    tr = direct_trajectory((0.3, -1.1), (3, 4), 1.2, 0.7, t0=0.4)
+    ts = np.concatenate([np.linspace(-1, 9, 57), tr.breaks, [tr.t_start - 1e-12, tr.t_end]])
+    p, v, _ = tr.sample(ts)
+    assert np.array_equal(tr.positions(ts), p) and np.array_equal(tr.velocities(ts), v)
+    assert np.array_equal(tr.positions(ts[:3]), [tr.coefs[0, 0]] * 3)  # before it starts
+    assert not tr.velocities(ts).any(axis=1)[ts >= tr.t_end].any()    # at rest after it ends
+
+
 def test_trajectory_rejects_bad_breaks():
     with pytest.raises(ValueError, match="strictly increasing"):
         Trajectory(np.array([0.0, 0.0]), np.zeros((1, 4, 2)))

@@ -349,7 +349,7 @@ def moves_after(traj: Trajectory, t0: float) -> bool:
 def _still_moves(traj: Trajectory, t0: float) -> bool:
     if traj.t_end <= t0:
         return False
-    v = traj.sample(np.linspace(max(t0, traj.t_start), traj.t_end, 9))[1]
+    v = traj.velocities(np.linspace(max(t0, traj.t_start), traj.t_end, 9))
     return bool(np.hypot(v[:, 0], v[:, 1]).max() > MOVING)
 
 
@@ -461,20 +461,23 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
         bound = _reach_bound(reach, margin, here)
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
-        x = _polygon_x(w, e).reshape(-1, 2 * f)
         rel = o - centre
-        rhs = (bound - (rel[:, None, 0] * e[None, :, 0]
-                        + rel[:, None, 1] * e[None, :, 1])).reshape(-1)
-        point = np.repeat(np.arange(len(w)), SIDES)
         if np.isfinite(pb.leash):
             # every Bernstein point of a leashed plan lies within the leash of
             # p0 (docs/safety.md), so a side that no point within it can pass
-            # is implied: left out
+            # is implied: left out, and never built (most sides are)
             off = pb.position[None, :] - centre
             reach_most = (off[:, None, 0] * e[None, :, 0] + off[:, None, 1] * e[None, :, 1]
                           + _leash_reach(pb, st))
-            need = (reach_most > bound).reshape(-1)
-            x, rhs, point = x[need], rhs[need], point[need]
+            point, side = (reach_most > bound).nonzero()
+            ex, ey = e[side, 0], e[side, 1]
+            x = np.concatenate([w[point] * ex[:, None], w[point] * ey[:, None]], axis=1)
+            rhs = bound - (rel[point, 0] * ex + rel[point, 1] * ey)
+        else:
+            x = _polygon_x(w, e).reshape(-1, 2 * f)
+            rhs = (bound - (rel[:, None, 0] * e[None, :, 0]
+                            + rel[:, None, 1] * e[None, :, 1])).reshape(-1)
+            point = np.repeat(np.arange(len(w)), SIDES)
         extra = {rows.edges: np.full(len(x), -1.0)} if soft else None
         rows.add(x, rhs, extra, sides=point)
 

@@ -158,9 +158,9 @@ class _Compiled:
         self.brk = np.arange(first_brk, len(w.tau), per_segment)
         self._x = self._states = None
         times = pb.t0 + w.tau
-        self.avoid = [(traj.sample(times)[0], d) for traj, d in pb.avoid]
-        self.near = [(traj.sample(times)[0], d) for traj, d in pb.stay_near]
-        self.courtesy = [(traj.sample(times)[0], d) for traj, d in pb.courtesy]
+        self.avoid = [(traj.positions(times), d) for traj, d in pb.avoid]
+        self.near = [(traj.positions(times), d) for traj, d in pb.stay_near]
+        self.courtesy = [(traj.positions(times), d) for traj, d in pb.courtesy]
         t_end = pb.t0 + pb.horizon
         self.avoid_end = []
         for traj, d in pb.avoid:
@@ -361,7 +361,7 @@ def _initial_guess(pb: Problem, c: _Compiled, warm: Trajectory | None,
         target = pb.position + np.outer(np.minimum(c.tau * pb.max_speed, dist), heading)
     elif warm is not None and warm.t_end > pb.t0:
         # the warm plan, carried on at its final velocity past its end
-        target = warm.sample(np.minimum(times, warm.t_end))[0]
+        target = warm.positions(np.minimum(times, warm.t_end))
         p_end, v_end, _ = warm.end_state_moving()
         beyond = times > warm.t_end
         target[beyond] = p_end + np.outer(times[beyond] - warm.t_end, v_end)

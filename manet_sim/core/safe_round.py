@@ -146,7 +146,7 @@ def _samples(other: Trajectory, t: float) -> tuple[np.ndarray, np.ndarray, float
     """24 positions of ``other`` from t to its end, and a disc that holds
     them (``core.memo``: every neighbour of that robot asks in a round)."""
     ts = np.concatenate([[t], other.breaks[other.breaks > t], [other.t_end]])
-    p = other.sample(np.linspace(ts.min(), max(ts.max(), t), 24))[0]
+    p = other.positions(np.linspace(ts.min(), max(ts.max(), t), 24))
     centre = 0.5 * (p.min(axis=0) + p.max(axis=0))
     return p, centre, float(np.hypot(p[:, 0] - centre[0], p[:, 1] - centre[1]).max())
 

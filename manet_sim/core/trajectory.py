@@ -123,21 +123,39 @@ class Trajectory:
 
     def sample(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised state at every time in ``ts``: three (K, 2) arrays."""
+        ts, c, tt = self._pieces(ts)
+        p = self._positions(ts, c, tt)
+        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
+        a = 2 * c[:, 2] + 6 * tt * c[:, 3]
+        after = (ts < self.breaks[0]) | (ts >= self.breaks[-1])
+        v[after] = 0.0
+        a[after] = 0.0
+        return p, v, a
+
+    def positions(self, ts: np.ndarray) -> np.ndarray:
+        """``sample(ts)``'s positions alone (the same bits): (K, 2)."""
+        return self._positions(*self._pieces(ts))
+
+    def velocities(self, ts: np.ndarray) -> np.ndarray:
+        """``sample(ts)``'s velocities alone (the same bits): (K, 2)."""
+        ts, c, tt = self._pieces(ts)
+        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
+        v[(ts < self.breaks[0]) | (ts >= self.breaks[-1])] = 0.0
+        return v
+
+    def _pieces(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The times, the coefficients of the piece in force at each (K, 4, 2)
+        and the time into it (K, 1)."""
         ts = np.asarray(ts, dtype=float)
         i = np.minimum(np.maximum(self.breaks.searchsorted(ts, side="right") - 1, 0),
                        len(self.coefs) - 1)
         tau = np.minimum(ts, self.breaks[-1]) - self.breaks[i]
-        c = self.coefs[i]
-        tt = tau[:, None]
+        return ts, self.coefs[i], tau[:, None]
+
+    def _positions(self, ts: np.ndarray, c: np.ndarray, tt: np.ndarray) -> np.ndarray:
         p = c[:, 0] + tt * (c[:, 1] + tt * (c[:, 2] + tt * c[:, 3]))
-        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
-        a = 2 * c[:, 2] + 6 * tt * c[:, 3]
-        before = ts < self.breaks[0]
-        p[before] = self.coefs[0, 0]
-        after = before | (ts >= self.breaks[-1])
-        v[after] = 0.0
-        a[after] = 0.0
-        return p, v, a
+        p[ts < self.breaks[0]] = self.coefs[0, 0]
+        return p
 
 
 def resting(position, t0: float = 0.0) -> Trajectory:

@@ -784,7 +784,7 @@ def _crosses(traj: Trajectory, line, radius: float, t_from: float) -> bool:
     lo = max(line.t0, t_from, traj.t_start)
     hi = line.t1 if np.isfinite(line.t1) else max(lo, traj.t_end)
     ts = np.linspace(lo, hi, 33) if hi > lo else np.array([lo])
-    x = traj.sample(np.minimum(ts, traj.t_end))[0]
+    x = traj.positions(np.minimum(ts, traj.t_end))
     tau = ts - line.t0
     c = line.split[0] + tau * (line.split[1] + tau * (line.split[2] + tau * line.split[3]))
     side = x[:, 0] * line.normal[0] + x[:, 1] * line.normal[1]  # no BLAS: the same bits anywhere
