@@ -1,8 +1,15 @@
 import manet_sim  # noqa: F401 - first, so that linear algebra runs on one thread
+import sys
 import textwrap
 from pathlib import Path
 
 import pytest
+
+# the tests import the constants below (``from conftest import ROOT``): make
+# that work under every --import-mode and whatever pythonpath the run sets,
+# since pytest loads this file before it collects them
+if str(Path(__file__).parent) not in sys.path:
+    sys.path.insert(0, str(Path(__file__).parent))
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
