@@ -447,7 +447,6 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     """The plan within radio reach of each robot it must stay near (an
     inscribed polygon around that robot's trajectory), over the horizon and
     at its end point for as long as the other robot still moves."""
-    f = st.nfree
     for traj, reach in near:
         moves = moves_after(traj, pb.t0)
         margin = pb.range_margin if moves else pb.range_margin_rest
@@ -462,22 +461,18 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
         rel = o - centre
+        need = np.ones((len(w), SIDES), bool)
         if np.isfinite(pb.leash):
             # every Bernstein point of a leashed plan lies within the leash of
             # p0 (docs/safety.md), so a side that no point within it can pass
             # is implied: left out, and never built (most sides are)
             off = pb.position[None, :] - centre
-            reach_most = (off[:, None, 0] * e[None, :, 0] + off[:, None, 1] * e[None, :, 1]
-                          + _leash_reach(pb, st))
-            point, side = (reach_most > bound).nonzero()
-            ex, ey = e[side, 0], e[side, 1]
-            x = np.concatenate([w[point] * ex[:, None], w[point] * ey[:, None]], axis=1)
-            rhs = bound - (rel[point, 0] * ex + rel[point, 1] * ey)
-        else:
-            x = _polygon_x(w, e).reshape(-1, 2 * f)
-            rhs = (bound - (rel[:, None, 0] * e[None, :, 0]
-                            + rel[:, None, 1] * e[None, :, 1])).reshape(-1)
-            point = np.repeat(np.arange(len(w)), SIDES)
+            need = (off[:, None, 0] * e[None, :, 0] + off[:, None, 1] * e[None, :, 1]
+                    + _leash_reach(pb, st)) > bound
+        point, side = need.nonzero()  # rows by point, then side: each point's polygon together
+        ex, ey = e[side, 0], e[side, 1]
+        x = np.concatenate([w[point] * ex[:, None], w[point] * ey[:, None]], axis=1)
+        rhs = bound - (rel[point, 0] * ex + rel[point, 1] * ey)
         extra = {rows.edges: np.full(len(x), -1.0)} if soft else None
         rows.add(x, rhs, extra, sides=point)
 

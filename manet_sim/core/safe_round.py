@@ -259,9 +259,9 @@ def _rests(inp: RoundInputs) -> tuple[bool, int | None]:
     if not inp.near:
         return True, None
     robot, traj, reach = inp.near[0]
-    # decide grants keep_reach within goal_tolerance of the goal
-    keep = cfg.keep_reach and rest <= cfg.goal_tolerance
-    if holds_at_rest(inp.goal, rest, traj, t0, reach, keep):
+    # decide grants keep_reach within goal_tolerance of the goal, and a robot
+    # that rests is within it (rest_within)
+    if holds_at_rest(inp.goal, rest, traj, t0, reach, cfg.keep_reach):
         return True, robot
     return False, None
 

@@ -505,7 +505,7 @@ class SafeRoundPlanner(TreeView):
         traj = self._newest(access, k)
         if traj is None or moves_after(traj, self.env.now):
             return goal
-        pivot = traj.state(traj.t_end)[0]
+        pivot = traj.end_position
         reach = min(self.agent.spec.params.comm_range,
                     self.team[access].spec.params.comm_range) - Problem.range_margin_rest
         near_goal = reach + self.config.goal_tolerance
