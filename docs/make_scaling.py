@@ -14,6 +14,7 @@ and the machine, on the page.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import platform
 import subprocess
@@ -28,6 +29,10 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--route-seconds", type=float, default=10.0)
     args = ap.parse_args()
+    missing = [m for m in ("quadprog", "osqp", "clarabel") if importlib.util.find_spec(m) is None]
+    if missing:  # the page's solver table compares four solvers, not DAQP alone
+        sys.exit(f"make_scaling.py: {', '.join(missing)} not installed; "
+                 "run pip install -e '.[bench]' first")
     cmd = [sys.executable, str(ROOT / "benchmarks" / "scaling.py"), "--seconds",
            f"{args.seconds:g}", "--route-seconds", f"{args.route_seconds:g}"]
     shown = "python benchmarks/scaling.py " + " ".join(cmd[2:])
