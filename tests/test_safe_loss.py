@@ -212,6 +212,66 @@ def test_a_decision_made_without_a_neighbour_whose_messages_were_lost_is_revised
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
 
 
+def _mid_copy_checks(monkeypatch):
+    """Ask ``_mid_copy_due`` of every neighbour whose plan of round k - 2
+    the robot holds, whether its round-(k - 1) plan came or not: (robot,
+    neighbour, round, said due, the round-(k - 1) plan is held, any other
+    sign says it is near)."""
+    asked = []
+    original = sp.SafeRoundPlanner._inputs
+
+    def inputs(self, k, t_start, t_commit, access, aim):
+        inp = original(self, k, t_start, t_commit, access, aim)
+        for nb in inp.neighbours:
+            older = self.plans.get(nb.index, {}).get(k - 2)
+            if older is None:
+                continue
+            due = self._mid_copy_due(nb.index, older, k - 2, t_start, t_commit, k)
+            held = self.plans[nb.index].get(k - 1) is not None
+            other_sign = nb.sensed is not None or self._heard_since(nb.index, k, t_start) or \
+                self._should_have_heard(nb.index, older, k - 1, t_commit, k)
+            asked.append((self.agent.index, nb.index, k, due, held, other_sign))
+        return inp
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", inputs)
+    return asked
+
+
+def test_a_mid_copy_said_due_always_comes_without_loss(monkeypatch):
+    """The bound behind ``_mid_copy_due`` (where a neighbour can be at t_k,
+    known from its plan of two rounds before and a_max) is sound: without
+    loss, a neighbour it says was in range has its round-(k - 1) plan held.
+    Under 1-20 ms delays, on the 16-robot scenario."""
+    asked = _mid_copy_checks(monkeypatch)
+    scenario = lossy(loss=0.0, t_max=12.0)
+    scenario = dataclasses.replace(scenario, radio=dataclasses.replace(
+        scenario.radio, delay=manet_sim.scenario.model.UniformDelay(low=0.001, high=0.02)))
+    manet_sim.simulate(scenario)
+    due = [a for a in asked if a[3]]
+    assert len(due) > 100 and any(not a[3] for a in asked)
+    assert all(a[4] for a in due)
+
+
+# the random swap of 10 robots, layout seed 104, under bursty loss: robot 1
+# held robot 7's plan of round 2, lost every copy of its round-3 plan, its
+# mid copy and its beacons while 2.2 m from it, and planned round 4 as if it
+# were out of range; the two came to 0.07 m of each other and stayed there
+BURST_MID_COPY = {"name": "burst-mid-copy", "leader": 1, "algorithm": "adaptive", "seed": 104,
+                  "robot_defaults": {"radius": 0.15}, "time": {"t_max": 45.6},
+                  "robots": {"generate": "random-swap", "count": 10, "spacing": 1.5,
+                             "seed": 104},
+                  "radio": {"burst": {"p_bad": 0.05, "p_good": 0.25}}}
+
+
+def test_a_neighbour_whose_mid_copy_was_due_is_not_taken_for_out_of_range(monkeypatch):
+    asked = _mid_copy_checks(monkeypatch)
+    s = manet_sim.simulate(manet_sim.load_scenario(BURST_MID_COPY)).summary
+    # the sign is what told robot 1 that robot 7 was near in round 4
+    assert (0, 6, 4, True, False, False) in asked
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    assert s["feasible"]
+
+
 # found by a random search of lossy teams (layout as drawn, so the case arises):
 # robot 5 lost every message of robot 8 for four rounds while in range and
 # not yet sensed, took it for out of range, and drove into it (-0.271 m)

@@ -677,6 +677,28 @@ class SafeRoundPlanner(TreeView):
                 return False
         return True
 
+    def _mid_copy_due(self, j: int, latest: Trajectory, latest_round: int, t_start: float,
+                      t_commit: float, k: int) -> bool:
+        """Robot j was surely in radio range when it sent its mid copy of
+        round k - 1 at its t_k, so under the model's radio that copy would
+        have come. j followed ``latest`` until the commit instant of round
+        ``latest_round`` + 1; every plan since started in the state it had
+        there, and keeps within a_max, so at t_k it lies within a_max dt^2
+        (dt since that instant, at most 2 u_max dt) of where ``latest`` has
+        it, clock skew included. Under loss the copy was lost: "not heard"
+        does not mean "out of range" (docs/safety.md, loss). Without faults
+        the copy comes whenever this holds, so such a run never asks."""
+        if self.env.now < t_start + self.skew + self.delay_bound:
+            return False  # the copy may still be on its way
+        other, mine = self.team[j].spec.params, self.agent.spec.params
+        followed_until = t_commit - (k - latest_round - 1) * self.time.Tc - self.skew
+        dt = max(t_start + self.skew - followed_until, 0.0)
+        spread = min(other.max_accel * dt * dt, 2 * other.max_speed * dt) \
+            + (mine.max_speed + other.max_speed) * self.skew
+        own = self.agent.kinematics.trajectory[self.agent.index]
+        (x, y), (x0, y0) = latest.position(t_start), own.position(t_start)
+        return float(np.hypot(x - x0, y - y0)) + spread <= min(mine.comm_range, other.comm_range) - 1e-6
+
     def _taken_for_crashed(self, j: int, latest_round: int, k: int, expected: bool) -> bool:
         """Should robot j, whose plan of round k - 1 is missing, have been
         heard? ``expected`` says so from this round's signs. A robot taken for
@@ -723,7 +745,8 @@ class SafeRoundPlanner(TreeView):
             if not expected and missing:
                 expected = self._heard_since(j, k, t_start)
             if not expected and latest is not None and missing:
-                expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k)
+                expected = self._should_have_heard(j, latest, latest_round + 1, t_commit, k) \
+                    or self._mid_copy_due(j, latest, latest_round, t_start, t_commit, k)
             relayed_silent = False
             if not expected and latest is not None and missing:
                 # a neighbour of it says it fell silent where it should have been
