@@ -3,6 +3,7 @@ generated layouts under radio faults and robot failures.
 
     python benchmarks/safety.py [--workers 2] [--quick] [--profile safe|paper|tuned]
                                 [--markdown FILE] [--only FAMILY[/N]] [--no-held-out]
+                                [--layouts FAMILY/N[/sA[-B]],...]
 
 Each case is a generated layout (``robots: {generate: FAMILY, count: N}``,
 spacing 1.5 m, radii 0.15 m, robot 1 leading; random swaps of 6 and 12
@@ -45,6 +46,9 @@ status is 0 whatever was measured (2 for bad options).
 
 ``--quick`` runs N <= 8 and two faults (none, 10 % loss) as a smoke test;
 ``--only FAMILY[/N]`` runs the cases of one family (and size);
+``--layouts`` runs other layouts instead of the suite's, as held out (every
+fault but the brake): for example ``random-swap/10/s100-104,grid-flip/36``,
+the seeds being the scenario's (and the layout's for random-swap);
 ``--markdown FILE`` also writes the tables, and the command that made them,
 into FILE.
 """
@@ -54,6 +58,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import copy
+import re
 import shlex
 import sys
 import time
@@ -62,7 +67,7 @@ from pathlib import Path
 
 import manet_sim  # before numpy: one BLAS thread
 from manet_sim.core.corridor import Problem
-from manet_sim.scenario.layouts import connected
+from manet_sim.scenario.layouts import FAMILIES, connected
 from manet_sim.scenario.model import PROFILES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,6 +118,22 @@ RADIO_SEED_RANGE = "20-29"
 RADIO_FAULTS = ("delay 1-20 ms", "jitter exp 20 ms")
 RADIO_SEEDS = [Case("random-swap", 12, s, held_out=True, radio_seed=r)
                for s in range(7, 17) for r in range(20, 30)]
+
+
+def parse_layouts(text: str) -> list[Case]:
+    """``--layouts``: "FAMILY/N[/sA[-B]],..." as held-out cases, one per seed."""
+    cases = []
+    for part in text.split(","):
+        m = re.fullmatch(r"([a-z-]+)/(\d+)(?:/s(\d+)(?:-(\d+))?)?", part.strip())
+        if m is None or m[1] not in FAMILIES:
+            raise ValueError(f"{part.strip()!r}: expected FAMILY/N[/sA[-B]] with FAMILY one of "
+                             f"{', '.join(sorted(FAMILIES))}")
+        low = int(m[3] or 0)
+        high = int(m[4] or low)
+        if high < low:
+            raise ValueError(f"{part.strip()!r}: the seed range ends before it starts")
+        cases += [Case(m[1], int(m[2]), seed, held_out=True) for seed in range(low, high + 1)]
+    return cases
 
 
 def faults(case: Case, direct_s: float) -> dict[str, dict]:
@@ -257,10 +278,17 @@ def main(argv=None) -> int:
     ap.add_argument("--only", metavar="FAMILY[/N]", help="only the cases of one family (size)")
     ap.add_argument("--no-held-out", action="store_true",
                     help="leave out the held-out layouts")
+    ap.add_argument("--layouts", metavar="FAMILY/N[/sA[-B]],...",
+                    help="run these layouts instead, as held out")
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.quick or c.count <= 8]
     if not args.quick and not args.no_held_out:
         cases += HELD_OUT + RADIO_SEEDS
+    if args.layouts:
+        try:
+            cases = parse_layouts(args.layouts)
+        except ValueError as exc:
+            ap.error(f"--layouts {exc}")
     if args.only:
         family, _, n = args.only.partition("/")
         cases = [c for c in cases if c.family == family and (not n or str(c.count) == n)]
@@ -291,7 +319,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         recs = execute(pool, jobs, weight=lambda k: k[0].count ** 2 * jobs[k]["time"]["t_max"])
     # the sweep file runs the default (safe) profile
-    paper16 = None if args.quick or args.only or args.profile != "safe" else \
+    paper16 = None if args.quick or args.only or args.layouts or args.profile != "safe" else \
         paper_16_delays(args)
     wall = time.perf_counter() - started
     return report(args, cases, bound, jobs, recs, wall, argv, paper16)

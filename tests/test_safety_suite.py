@@ -1,0 +1,33 @@
+"""benchmarks/safety.py's choice of layouts (the suite itself is a benchmark, not a test)."""
+
+import sys
+
+import pytest
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import safety  # noqa: E402
+
+
+def test_layouts_name_held_out_cases_one_per_seed():
+    cases = safety.parse_layouts("random-swap/10/s100-102, grid-flip/36")
+    assert [(c.family, c.count, c.seed) for c in cases] == [
+        ("random-swap", 10, 100), ("random-swap", 10, 101), ("random-swap", 10, 102),
+        ("grid-flip", 36, 0)]
+    assert all(c.held_out for c in cases)
+    assert [c.label for c in cases][-2:] == ["random-swap/10/s102", "grid-flip/36"]
+
+
+@pytest.mark.parametrize("text, says", [
+    ("spiral/8", "FAMILY one of"), ("circle-swap", "FAMILY one of"),
+    ("random-swap/6/s9-3", "ends before it starts"), ("head-on/4/x1", "FAMILY one of")])
+def test_bad_layouts_are_refused_with_what_was_expected(text, says):
+    with pytest.raises(ValueError, match=says):
+        safety.parse_layouts(text)
+
+
+def test_bad_layouts_exit_2_before_any_run(capsys):
+    with pytest.raises(SystemExit) as stop:
+        safety.main(["--layouts", "spiral/8"])
+    assert stop.value.code == 2
+    assert "--layouts 'spiral/8'" in capsys.readouterr().err
