@@ -213,8 +213,10 @@ def run(doc: dict) -> dict:
 
 
 def execute(pool: cf.Executor, jobs: dict, weight) -> dict:
-    """Run every job (key -> scenario dict), heaviest first; key -> record."""
-    futures = {pool.submit(run, jobs[k]): k for k in sorted(jobs, key=weight, reverse=True)}
+    """Run every job (key -> scenario dict), heaviest first; key -> record,
+    in that order whatever order they finish in (so two runs list alike)."""
+    order = sorted(jobs, key=weight, reverse=True)
+    futures = {pool.submit(run, jobs[k]): k for k in order}
     out = {}
     for i, fut in enumerate(cf.as_completed(futures), 1):
         key = futures[fut]
@@ -223,7 +225,7 @@ def execute(pool: cf.Executor, jobs: dict, weight) -> dict:
                                 if rec["collisions"] and key[1] != "direct" else "")
         print(f"  [{i}/{len(futures)}] {key[0].label} {key[1]}: {rec['wall_s']:.1f} s {note}",
               file=sys.stderr, flush=True)
-    return out
+    return {k: out[k] for k in order}
 
 
 # --- tables -----------------------------------------------------------------------
