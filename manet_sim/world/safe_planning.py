@@ -697,7 +697,8 @@ class SafeRoundPlanner(TreeView):
             + (mine.max_speed + other.max_speed) * self.skew
         own = self.agent.kinematics.trajectory[self.agent.index]
         (x, y), (x0, y0) = latest.position(t_start), own.position(t_start)
-        return float(np.hypot(x - x0, y - y0)) + spread <= min(mine.comm_range, other.comm_range) - 1e-6
+        reach = min(mine.comm_range, other.comm_range)
+        return float(np.hypot(x - x0, y - y0)) + spread <= reach - 1e-6
 
     def _taken_for_crashed(self, j: int, latest_round: int, k: int, expected: bool) -> bool:
         """Should robot j, whose plan of round k - 1 is missing, have been
