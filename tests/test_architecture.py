@@ -3,8 +3,10 @@ tests/test_docs_reference.py's check of the generated docs/scenario.md.)"""
 
 import subprocess
 import sys
+from pathlib import Path
 
-from conftest import ROOT
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def test_core_and_metrics_import_without_simpy_yaml_or_matplotlib():

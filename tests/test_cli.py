@@ -3,11 +3,15 @@ existing output, determinism of the whole trace."""
 
 import csv
 import json
+from pathlib import Path
 
 import pytest
-from conftest import PAPER_4, SMALL
 
 from manet_sim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
+SMALL = (ROOT / "tests" / "data" / "small.yaml").read_text(encoding="utf-8")
 
 SUMMARY_KEYS = {"scenario", "algorithm", "seed", "feasible", "travel_time_s", "comm_failure_pct",
                 "routing_failure_pct", "min_distance_m", "collisions", "messages_sent",

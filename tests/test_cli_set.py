@@ -5,13 +5,16 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
-from conftest import PAPER_4, ROOT
 
 from manet_sim.cli import main
 from manet_sim.scenario import ScenarioError
 from manet_sim.scenario.overrides import override_text, parse_override
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
 
 def run(args, capsys):

@@ -3,12 +3,14 @@ up to date with the model and names every key of every section."""
 
 import typing
 from dataclasses import fields, is_dataclass
+from pathlib import Path
 
-from conftest import ROOT
 
 from manet_sim.scenario import layouts
 from manet_sim.scenario.model import EVENT_ACTIONS, Event, Scenario
 from manet_sim.scenario.reference import COMMAND, markdown
+
+ROOT = Path(__file__).resolve().parents[1]
 
 PAGE = ROOT / "docs" / "scenario.md"
 

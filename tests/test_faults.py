@@ -3,13 +3,16 @@ leader. The planner's rules for missing plans and failed solves must keep
 every other robot moving safely."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from manet_sim import load_scenario, simulate
 from manet_sim.scenario.model import BurstLoss, Event, UniformDelay
-from conftest import PAPER_4, ROOT
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
 
 def paper_4(**radio):

@@ -16,11 +16,13 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from manet_sim import load_scenario, simulate
-from conftest import ROOT
+
+ROOT = Path(__file__).resolve().parents[1]
 
 GOLDEN = ROOT / "tests" / "golden"
 PINS = GOLDEN / "fingerprints.json"

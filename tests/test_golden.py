@@ -22,13 +22,15 @@ a change is meant to alter the runs, and say in the commit why.
 import json
 import os
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from manet_sim import load_scenario, simulate
 from manet_sim.metrics import event_fingerprint
-from conftest import ROOT
+
+ROOT = Path(__file__).resolve().parents[1]
 
 GOLDEN = ROOT / "tests" / "golden"
 PLANNER_SCENARIOS = ["planner-pair"]

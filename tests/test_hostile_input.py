@@ -10,6 +10,7 @@ import re
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -17,7 +18,9 @@ from hypothesis import strategies as st
 
 from manet_sim import ScenarioError, load_scenario
 from manet_sim.cli import main
-from conftest import PAPER_4, ROOT
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
 PAPER_TEXT = PAPER_4.read_bytes()
 LINE = r"(:\d+:\d+)?: \S.*: \S.*"

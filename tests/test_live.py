@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import simpy
@@ -18,7 +19,8 @@ import manet_sim.world.safe_planning as sp
 from manet_sim.core.safe_round import decide
 from manet_sim.live import live
 from manet_sim.live.clock import LiveEnv
-from conftest import ROOT
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SCENARIO_1 = ROOT / "scenarios" / "paper-4-robots.yaml"
 LIMIT = 120.0  # s of wall clock any one live run may take here

@@ -4,11 +4,11 @@ ordering, the round protocol over the radio, and the paper's scenario 1."""
 import csv
 import dataclasses
 import io
+from pathlib import Path
 
 import networkx as nx
 import numpy as np
 import pytest
-from conftest import PAPER_4
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,6 +20,9 @@ from manet_sim.core.ordering import Rank, collision_conflicts
 from manet_sim.core.planner import Problem, solve
 from manet_sim.core.trajectory import resting
 from manet_sim.report import rounds_csv
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
 
 def tuned(scenario, **more):

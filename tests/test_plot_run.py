@@ -2,12 +2,14 @@
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from pathlib import Path
 
 import manet_sim
 from manet_sim.cli import main
 from manet_sim.plots import FIGURES
 from manet_sim.run_folder import RunFolderError, acting_leaders, read_trace
+
+ROOT = Path(__file__).resolve().parents[1]
 
 PAIR = ROOT / "tests" / "golden" / "planner-pair.yaml"
 LEADER_FAILURE = ROOT / "tests" / "golden" / "leader-failure.yaml"

@@ -1,8 +1,10 @@
 """docs/make_results.py runs end to end and writes the page it promises."""
 
 import importlib.util
+from pathlib import Path
 
-from conftest import ROOT
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def load_script():

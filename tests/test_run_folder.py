@@ -11,10 +11,10 @@ import stat
 import subprocess
 import textwrap
 from dataclasses import fields
+from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, SMALL
 
 from manet_sim import provenance, report
 from manet_sim.cli import main
@@ -23,6 +23,9 @@ from manet_sim.scenario import load_scenario
 from manet_sim.scenario.dump import to_data, to_yaml
 from manet_sim.scenario.model import Robot, RobotParams
 from manet_sim.trace import Trace
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = (ROOT / "tests" / "data" / "small.yaml").read_text(encoding="utf-8")
 
 GOLDEN = ROOT / "tests" / "golden"
 SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.yaml")) + sorted(GOLDEN.glob("*.yaml"))

@@ -1,10 +1,11 @@
 """benchmarks/safety.py's choice of layouts (the suite itself is a benchmark, not a test)."""
 
 import sys
+from pathlib import Path
 
 import pytest
-from conftest import ROOT
 
+ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import safety  # noqa: E402
 

@@ -4,15 +4,19 @@ with exit 2 and a message naming the file, the line and the key."""
 import dataclasses
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
-from conftest import PAPER_4, SMALL
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from manet_sim import ScenarioError, load_scenario
 from manet_sim.cli import main
 from manet_sim.scenario.model import ConstantDelay, UniformDelay
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
+SMALL = (ROOT / "tests" / "data" / "small.yaml").read_text(encoding="utf-8")
 
 HEAD = "name: t\nleader: 1\n"
 TWO = ("robots:\n"

@@ -7,15 +7,18 @@ import subprocess
 import sys
 import typing
 from dataclasses import fields, is_dataclass
+from pathlib import Path
 
 import pytest
 import yaml
-from conftest import PAPER_4, ROOT
 from jsonschema import Draft202012Validator as Validator
 
 from manet_sim.scenario.layouts import Layout
 from manet_sim.scenario.model import ALGORITHMS, Scenario
 from manet_sim.scenario.schema import json_schema
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml")) + sorted(
     (ROOT / "tests" / "golden").glob("*.yaml"))

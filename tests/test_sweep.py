@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import networkx as nx
 import numpy as np
@@ -17,7 +18,9 @@ from manet_sim import load_scenario
 from manet_sim import sweep as sw
 from manet_sim.scenario import ScenarioError
 from manet_sim.scenario.sweep_file import derive_seed, load_sweep, run_id
-from conftest import PAPER_4, ROOT
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_4 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
 SPEC_EXAMPLE = """\
 base: paper-4-robots.yaml          # relative to the sweep file

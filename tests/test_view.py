@@ -7,6 +7,7 @@ import json
 import os
 import re
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +15,9 @@ import pytest
 import manet_sim
 from manet_sim.report import write_run
 from manet_sim.view import page_data, plans_by_robot, write_view
-from conftest import ROOT
 from test_sweep import REDUCED, cli, records, sweep_file
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SCENARIO_1 = ROOT / "scenarios" / "paper-4-robots.yaml"
 
