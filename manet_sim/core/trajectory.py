@@ -124,13 +124,9 @@ class Trajectory:
     def sample(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised state at every time in ``ts``: three (K, 2) arrays."""
         ts, c, tt = self._pieces(ts)
-        p = self._positions(ts, c, tt)
-        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
         a = 2 * c[:, 2] + 6 * tt * c[:, 3]
-        after = (ts < self.breaks[0]) | (ts >= self.breaks[-1])
-        v[after] = 0.0
-        a[after] = 0.0
-        return p, v, a
+        a[self._outside(ts)] = 0.0
+        return self._positions(ts, c, tt), self._velocities(ts, c, tt), a
 
     def positions(self, ts: np.ndarray) -> np.ndarray:
         """``sample(ts)``'s positions alone (the same bits): (K, 2)."""
@@ -138,10 +134,7 @@ class Trajectory:
 
     def velocities(self, ts: np.ndarray) -> np.ndarray:
         """``sample(ts)``'s velocities alone (the same bits): (K, 2)."""
-        ts, c, tt = self._pieces(ts)
-        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
-        v[(ts < self.breaks[0]) | (ts >= self.breaks[-1])] = 0.0
-        return v
+        return self._velocities(*self._pieces(ts))
 
     def _pieces(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The times, the coefficients of the piece in force at each (K, 4, 2)
@@ -156,6 +149,15 @@ class Trajectory:
         p = c[:, 0] + tt * (c[:, 1] + tt * (c[:, 2] + tt * c[:, 3]))
         p[ts < self.breaks[0]] = self.coefs[0, 0]
         return p
+
+    def _velocities(self, ts: np.ndarray, c: np.ndarray, tt: np.ndarray) -> np.ndarray:
+        v = c[:, 1] + tt * (2 * c[:, 2] + 3 * tt * c[:, 3])
+        v[self._outside(ts)] = 0.0
+        return v
+
+    def _outside(self, ts: np.ndarray) -> np.ndarray:
+        """Times before the start or from the end on, where the robot rests."""
+        return (ts < self.breaks[0]) | (ts >= self.breaks[-1])
 
 
 def resting(position, t0: float = 0.0) -> Trajectory:
