@@ -295,14 +295,19 @@ def test_rows_added_as_they_are_broken_reach_the_optimum_of_all_rows(monkeypatch
             solve(pb)
     lazy = [real(*s) for s in seen]
     whole = [real(H, f, A, b, np.ones(len(b), bool), g) for H, f, A, b, _, g in seen]
-    assert sum(z is not None for z, _, _, _ in whole) >= 8
-    assert any(z is None for z, _, _, _ in whole)  # and some are infeasible
-    for (z1, v1, _, _), (z2, v2, _, _), s in zip(lazy, whole, seen):
+    assert sum(z is not None for z, *_ in whole) >= 8
+    assert any(z is None for z, *_ in whole)  # and some are infeasible
+    parts = 0
+    for (z1, v1, *_), (z2, v2, *_), s in zip(lazy, whole, seen):
         assert (z1 is None) == (z2 is None)
         if z1 is not None:
             assert abs(v1 - v2) <= 1e-7 * max(1.0, abs(v2))
             assert np.abs(z1 - z2).max() <= 1e-6
-            assert s[4].sum() < len(s[3])  # the first working set was a part
+        parts += s[4].sum() < len(s[3])  # the first working set was a part
+    # the range polygons' sides wait until broken: of the 8 problems with a
+    # robot to stay near, most leave some out of the first working set (the
+    # leash implies every side in the others)
+    assert parts >= 6
 
 
 def test_options_after_one_whose_range_rows_do_not_bind_cannot_do_better():

@@ -61,26 +61,26 @@ def _piece_map(delta: float, dt: float) -> np.ndarray:
 
 
 def piece_maps(delta: np.ndarray, dt: np.ndarray) -> np.ndarray:
-    """``piece_map`` for arrays of pieces at once: (P, 4, 4)."""
+    """``piece_map`` for arrays of pieces at once: (P, 4, 4). Each entry is
+    the sum ``_to_bernstein(dt) @ _shift(delta)`` makes, its terms added in
+    the same order (the zero terms left out), so with the same bits."""
     d = np.asarray(delta, float)
     t = np.asarray(dt, float)
-    shift = np.zeros((len(d), 4, 4))
-    shift[:, [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
-    shift[:, 0, 1] = d
-    shift[:, 0, 2] = d * d
-    shift[:, 0, 3] = d ** 3
-    shift[:, 1, 2] = 2 * d
-    shift[:, 1, 3] = 3 * d * d
-    shift[:, 2, 3] = 3 * d
-    to_b = np.zeros((len(t), 4, 4))
-    to_b[:, :, 0] = 1.0
-    to_b[:, 1, 1] = t / 3
-    to_b[:, 2, 1] = 2 * t / 3
-    to_b[:, 2, 2] = t * t / 3
-    to_b[:, 3, 1] = t
-    to_b[:, 3, 2] = t * t
-    to_b[:, 3, 3] = t ** 3
-    return np.einsum("pab,pbc->pac", to_b, shift)
+    d2, d3, d2_3, d_2, d_3 = d * d, d ** 3, 3 * d * d, 2 * d, 3 * d
+    t_3, t2_3, tt_3, tt = t / 3, 2 * t / 3, t * t / 3, t * t
+    out = np.empty((len(d), 4, 4))
+    out[:, :, 0] = 1.0
+    out[:, 0, 1], out[:, 0, 2], out[:, 0, 3] = d, d2, d3
+    out[:, 1, 1] = d + t_3
+    out[:, 1, 2] = d2 + t_3 * d_2
+    out[:, 1, 3] = d3 + t_3 * d2_3
+    out[:, 2, 1] = d + t2_3
+    out[:, 2, 2] = d2 + t2_3 * d_2 + tt_3
+    out[:, 2, 3] = d3 + t2_3 * d2_3 + tt_3 * d_3
+    out[:, 3, 1] = d + t
+    out[:, 3, 2] = d2 + t * d_2 + tt
+    out[:, 3, 3] = d3 + t * d2_3 + tt * d_3 + t ** 3
+    return out
 
 
 def bernstein(coefs: np.ndarray, delta: float, dt: float) -> np.ndarray:

@@ -27,9 +27,10 @@ mean squared distance to the goal over the horizon (so that moving now beats
 moving later) and a small ``smooth`` term on the accelerations; ``bias``
 adds a linear pull of the whole plan in a direction (the right-hand rule).
 
-DAQP (a dual active-set solver in C) solves it, seeing the polygon rows only
-as the answer breaks them (``_qp``); the solution is then checked against
-every row, so a plan is accepted only if it meets them all. Rows are built
+DAQP (a dual active-set solver in C) solves it, seeing the range
+polygons' rows only as the answer breaks them (``_qp``); the solution is
+then checked against every row, so a plan is accepted only if it meets
+them all. Rows are built
 in batches over all pieces at once, and ``solve_each`` shares what the
 options of one round (the access robot and each relay) have in common.
 """
@@ -59,6 +60,7 @@ KEEP_SLACK = 1e-6   # m: ... and grows the polygon this much past where the robo
 LAZY_SLACK = 1e-9   # m: how far a row left out may be missed before it is added
 LEASH_SLACK = 1e-3  # m at least: see _leash_slack
 _NORMALS = polygon_normals(SIDES)
+_NORMALS_X, _NORMALS_Y = _NORMALS[:, 0].copy(), _NORMALS[:, 1].copy()
 _INNER = float(np.cos(np.pi / SIDES))
 _ORIGIN = np.zeros(2)
 
@@ -67,11 +69,15 @@ def _towards(direction: np.ndarray) -> np.ndarray:
     """The range polygon's normals, turned so that a corner (where the
     polygon reaches the full radius) points along ``direction``: from the
     robot to stay near towards the goal, the way the plan wants to go."""
-    norm = float(np.hypot(direction[0], direction[1]))
+    dx, dy = float(direction[0]), float(direction[1])
+    norm = float(np.hypot(dx, dy))
     if norm < 1e-9:
         return _NORMALS
-    angles = np.arctan2(direction[1], direction[0]) + 2 * np.pi * (np.arange(SIDES) + 0.5) / SIDES
-    return np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    c, s = dx / norm, dy / norm  # the normals at angles 2 pi (k + 1/2) / SIDES, turned by
+    e = np.empty((SIDES, 2))     # the angle of ``direction``
+    e[:, 0] = c * _NORMALS_X - s * _NORMALS_Y
+    e[:, 1] = s * _NORMALS_X + c * _NORMALS_Y
+    return e
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,14 +298,19 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
     if not pb.lines:
         return
     families = [Family.of(family) for family in pb.lines]
-    t0s = np.concatenate([f.t0 for f in families])
-    t1s = np.concatenate([f.t1 for f in families])
+    if len(families) == 1:
+        t0s, t1s, normal, split = (families[0].t0, families[0].t1, families[0].normal,
+                                   families[0].split)
+    else:
+        t0s = np.concatenate([f.t0 for f in families])
+        t1s = np.concatenate([f.t1 for f in families])
+        normal = np.concatenate([f.normal for f in families])
+        split = np.concatenate([f.split for f in families])
     live = t1s > np.maximum(t0s, pb.t0)
-    if not live.any():
-        return
-    t0s, t1s = t0s[live], t1s[live]
-    normal = np.concatenate([f.normal for f in families])[live]
-    split = np.concatenate([f.split for f in families])[live]
+    if not live.all():
+        if not live.any():
+            return
+        t0s, t1s, normal, split = t0s[live], t1s[live], normal[live], split[live]
     li, j, d, dt = _line_pieces(pb, st.h, t0s, t1s)
     t_end = pb.t0 + pb.horizon
     past = (t1s > t_end).nonzero()[0]  # lines still in force when the plan rests at its end
@@ -310,31 +321,35 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
     n_li = len(li)
     maps = piece_maps(np.concatenate([d, pb.t0 + j * st.h + d - t0s[li], a - t0s[k]]),
                       np.concatenate([dt, dt, t1s[k] - a]))
+    nf = st.nfree
+    gap = pb.radius + pb.margin
     if n_li:
         bz, bc = maps[:n_li], maps[n_li:2 * n_li]
-        w = np.einsum("pab,pbf->paf", bz, st.free[j])    # (P, 4, F)
-        o = np.einsum("pab,pbd->pad", bz, q0[j])         # (P, 4, 2)
-        c = np.einsum("pab,pb->pa", bc, split[li])
+        # the pieces' Bernstein points from X and from g0 at once
+        wo = np.einsum("pab,pbf->paf", bz, np.concatenate([st.free, q0], axis=2)[j])
+        c = np.einsum("pab,pb->pa", bc, split[li]) + gap
         n = normal[li]
         nx, ny = n[:, None, 0, None], n[:, None, 1, None]
-        x = np.concatenate([-nx * w, -ny * w], axis=2)
-        rhs = o[..., 0] * n[:, None, 0] + o[..., 1] * n[:, None, 1] - (c + pb.radius + pb.margin)
-        x, rhs = x.reshape(-1, 2 * st.nfree), rhs.reshape(-1)
+        x = np.zeros((n_li, 4, rows.n))
+        x[..., :nf] = -nx * wo[..., :nf]
+        x[..., nf:2 * nf] = -ny * wo[..., :nf]
+        rhs = wo[..., nf] * n[:, None, 0] + wo[..., nf + 1] * n[:, None, 1] - c
+        keep = (wo[..., :nf] != 0.0).any(axis=2)  # rows no unknown moves are facts
         if np.isfinite(pb.leash):
             least = (n[:, 0] * pb.position[0] + n[:, 1] * pb.position[1])[:, None] \
                 - _leash_reach(pb, st)  # the least n . x of a point within the leash
-            need = (least < c + pb.radius + pb.margin).reshape(-1)
-            x, rhs = x[need], rhs[need]
-        rows.add(x, rhs, first=True)
+            keep &= least < c
+        rows.append(x[keep], rhs[keep], first=True)
     if len(past):  # at rest at the end point from t_end on
         c = split[past, 0].copy()
         if len(k):
             c[np.isfinite(t1s[past])] = np.einsum("pab,pb->pa", maps[2 * n_li:],
                                                   split[k]).max(axis=1)
-        x = np.zeros((len(past), 2 * st.nfree))
-        x[:, st.nfree - 1] = -normal[past, 0]
-        x[:, 2 * st.nfree - 1] = -normal[past, 1]
-        rows.add(x, -(c + pb.radius + pb.margin), first=True)
+        x = np.zeros((len(past), rows.n))
+        x[:, nf - 1] = -normal[past, 0]
+        x[:, 2 * nf - 1] = -normal[past, 1]
+        keep = (x != 0.0).any(axis=1)
+        rows.append(x[keep], -(c + gap)[keep], first=True)
 
 
 _MOVES = IdentityMemo()
@@ -366,20 +381,20 @@ def _near_geometry(pb: Problem, st: _Structure, traj: Trajectory) -> tuple:
     t_end = pb.t0 + pb.horizon
     f = st.nfree
     j, d, dt, start = _segments(pb, st.h, traj.breaks)
-    bz = piece_maps(d, dt)
-    w = np.einsum("pab,pbf->paf", bz, st.free[j]).reshape(-1, f)   # (4P, F)
-    centre = np.einsum("pab,pbd->pad", piece_maps(np.zeros_like(dt), dt),
-                       locals_at(traj, start)).reshape(-1, 2)
+    # then the pieces of ``traj`` after the horizon, and its end position
     tail = traj.breaks[traj.breaks > t_end]
-    ends = np.append(tail, np.inf)
-    starts = np.concatenate([[t_end], tail])
-    cs = [traj.end_position[None] if b == np.inf else
-          mul(piece_map(0.0, b - a), locals_at(traj, np.array([a]))[0])
-          for a, b in zip(starts, ends)]
-    tail_c = np.vstack(cs)
-    w_end = np.zeros((len(tail_c), f))
+    after = np.concatenate([[t_end], tail[:-1]]) if len(tail) else tail
+    n = len(dt)
+    maps = piece_maps(np.concatenate([d, np.zeros(n + len(tail))]),
+                      np.concatenate([dt, dt, tail - after]))
+    bz = maps[:n]
+    w = np.einsum("pab,pbf->paf", bz, st.free[j]).reshape(-1, f)   # (4P, F)
+    centre = np.einsum("pab,pbd->pad", maps[n:],
+                       locals_at(traj, np.concatenate([start, after]))).reshape(-1, 2)
+    tails = 4 * len(tail) + 1
+    w_end = np.zeros((tails, f))
     w_end[:, -1] = 1.0
-    return j, bz, np.vstack([w, w_end]), np.vstack([centre, tail_c]), len(tail_c)
+    return j, bz, np.vstack([w, w_end]), np.vstack([centre, traj.end_position[None]]), tails
 
 
 def holds_at_rest(goal: np.ndarray, slack: float, traj: Trajectory, t0: float, reach: float,
@@ -502,17 +517,14 @@ def solve_each(pb: Problem, options, until_free: bool = False) -> list[Solution]
         rows = common.copy()
         _near_rows(rows, pb, st, q0, near, soft)
         A, b = rows.matrix()
-        z, fval, status, active = _qp(H, f, A, b, rows.working(), rows.groups)
-        excess = float((np.einsum("ij,j->i", A, z) - b).max()) if z is not None and len(b) else 0.0
+        z, fval, status, active, miss = _qp(H, f, A, b, rows.working(), rows.groups)
+        excess = float(miss.max()) if z is not None and len(b) else 0.0
         if z is None or excess > ROW_TOLERANCE:
             out.append(Solution(False, None, np.inf, 0.0, len(b), int(status)))
             continue
-        X = np.stack([z[:nf], z[nf:2 * nf]], axis=1)
-        control = np.zeros((pb.knots + 3, 2))
-        control[:3] = g0
-        control[3:pb.knots] = X[:-1]
-        control[pb.knots:] = X[-1]
-        traj = _to_trajectory(control, pb.t0, h)
+        # the segments' power coefficients, from the free points and g0
+        coefs = np.einsum("maf,fd->mad", st.free, z[:2 * nf].reshape(2, nf).T) + q0
+        traj = Trajectory.built(pb.t0 + np.arange(m + 1) * h, coefs)
         binds = bool((active >= common.count()).any())  # the range rows come last
         out.append(Solution(True, traj, float(fval), float(z[-1]) if soft else 0.0, len(b),
                             int(status), binds))
@@ -525,7 +537,8 @@ def solve_each(pb: Problem, options, until_free: bool = False) -> list[Solution]
 def _fixed(knots: int, h: float, leashed: bool, soft: bool, progress: float, smooth: float):
     """What ``_common`` builds the same for every problem of this shape: the
     speed, acceleration and leash rows over all unknowns (their right-hand
-    sides change), the leash total's row, and H."""
+    sides change), the leash total's row, H, and the map (F, 5) that gives
+    the cost's linear part on X from (g0, goal, bias)."""
     st = _structure(knots, h)
     nf = st.nfree
     edges = len(st.length_x) if leashed else 0
@@ -553,9 +566,18 @@ def _fixed(knots: int, h: float, leashed: bool, soft: bool, progress: float, smo
     H += 1e-9 * np.eye(nvar)
     H[2 * nf:2 * nf + edges, 2 * nf:2 * nf + edges] += 1e-4 * np.eye(edges)  # the lengths have
     # no cost: keep H definite
-    for m in (limit,) + ((leash, total) if leashed else ()):
+    # f on X: |P_last - goal|^2, progress times the mean over the position
+    # Bernstein points of |p - goal|^2, smooth times the mean over the
+    # acceleration points of |a|^2, less bias . (mean position)
+    wp, wa = progress / len(st.pos_w), smooth / len(st.acc_w)
+    f_goal = -2 * wp * st.pos_sum
+    f_goal[-1] -= 2.0
+    cost = np.concatenate([2 * wp * np.einsum("pi,pk->ik", st.pos_w, st.pos_g)
+                           + 2 * wa * np.einsum("pi,pk->ik", st.acc_w, st.acc_g),
+                           f_goal[:, None], -st.pos_sum[:, None] / len(st.pos_w)], axis=1)
+    for m in (limit, cost) + ((leash, total) if leashed else ()):
         m.setflags(write=False)
-    return limit, leash, total, np.ascontiguousarray(H)
+    return limit, leash, total, np.ascontiguousarray(H), cost
 
 
 def _common(pb: Problem, st: _Structure, g0: np.ndarray, q0: np.ndarray, soft: bool):
@@ -565,32 +587,25 @@ def _common(pb: Problem, st: _Structure, g0: np.ndarray, q0: np.ndarray, soft: b
     leashed = bool(np.isfinite(pb.leash))
     rows = _Rows(nf, len(st.length_x) if leashed else 0, soft)
     nvar = rows.n
-    limit_rows, leash_rows, total, H = _fixed(pb.knots, st.h, leashed, soft,
-                                              float(pb.progress), float(pb.smooth))
+    limit_rows, leash_rows, total, H, cost = _fixed(pb.knots, st.h, leashed, soft,
+                                                    float(pb.progress), float(pb.smooth))
 
     # speed and acceleration within their polygons
     const = np.einsum("rkd,kd->r", st.limit_g, g0)
     limit = np.where(st.limit_speed, pb.max_speed, pb.max_accel)
-    rows.append(limit_rows, limit * _INNER - const, sides=SIDES)
+    rows.append(limit_rows, limit * _INNER - const, first=True, sides=SIDES)
     if leashed:  # the plan's length, bounded by its leash polygon's (module docstring)
         eo = np.einsum("ek,kd->ed", st.edge_g, g0)
         fixed_length = float(np.hypot(eo[~st.moved, 0], eo[~st.moved, 1]).sum())
-        rows.append(leash_rows, -_const(eo[st.moved]).reshape(-1), sides=SIDES)
+        rows.append(leash_rows, -_const(eo[st.moved]).reshape(-1), first=True, sides=SIDES)
         rows.append(total, np.array([pb.leash - fixed_length]), first=True)
     _beyond_rows(rows, pb, st, q0)
 
     # cost: 0.5 z'Hz + f'z
-    goal = np.asarray(pb.goal, float)
-    fx = np.zeros((nf, 2))
-    fx[-1] += -2.0 * goal
-    wp = pb.progress / len(st.pos_w)
-    pos_o = np.einsum("pk,kd->pd", st.pos_g, g0)
-    fx += 2 * wp * np.einsum("pi,pd->id", st.pos_w, pos_o - goal)
-    acc_o = np.einsum("pk,kd->pd", st.acc_g, g0)
-    fx += 2 * (pb.smooth / len(st.acc_w)) * np.einsum("pi,pd->id", st.acc_w, acc_o)
-    fx -= np.asarray(pb.bias, float)[None, :] * st.pos_sum[:, None] / len(st.pos_w)
+    fx = np.einsum("ik,kd->id", cost, np.concatenate([g0, np.reshape(pb.goal, (1, 2)),
+                                                       np.reshape(pb.bias, (1, 2))]))
     f = np.zeros(nvar)
-    f[:nf], f[nf:2 * nf] = fx[:, 0], fx[:, 1]
+    f[:2 * nf] = fx.T.reshape(-1)
     if soft:
         f[-1] = SOFT_WEIGHT
         slack = np.zeros((1, nvar))
@@ -608,15 +623,18 @@ def _const(o: np.ndarray, centre=_ORIGIN, e: np.ndarray = _NORMALS) -> np.ndarra
 def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.ndarray,
         groups):
     """min 0.5 z'Hz + f'z subject to A z <= b, by DAQP: (z or None, value,
-    status, the rows active at z).
+    status, the rows active at z, A z - b).
 
-    Most rows are never binding (the polygons have 16 sides), so DAQP first
-    sees only the rows ``start`` marks; the rows the answer breaks are added
-    (all of them when they are few, else per polygon the side broken most)
-    and the smaller problem solved again, until none is broken (``groups()``
-    gives each row's polygon; it is called only then). H is
-    positive definite, so that answer is the one optimum of the whole
-    problem; and if a subset of the rows is infeasible, so is the whole."""
+    DAQP first sees only the rows ``start`` marks (``solve_each`` marks all
+    but the range polygons' sides, most of which never bind: an answer
+    without the speed and acceleration rows breaks some of them in nearly
+    every problem, and a pass costs more than those rows); the rows the
+    answer breaks are added (all of them when they are few, else per
+    polygon the side broken most) and the problem solved again, until none
+    is broken (``groups()`` gives each row's polygon; it is called only
+    then). H is positive definite, so that answer is the one optimum of the
+    whole problem; and if a subset of the rows is infeasible, so is the
+    whole."""
     import daqp
 
     work = start.copy()
@@ -631,15 +649,17 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
         idx = work.nonzero()[0]
         sense = np.zeros(len(idx), dtype=np.int32)
         sense[idx.searchsorted(active)] = 1
-        z, fval, status, info = daqp.solve(H, f, A[idx], b[idx], low[:len(idx)], sense)
+        part = len(idx) < len(b)  # else DAQP gets A and b themselves, not copies
+        z, fval, status, info = daqp.solve(H, f, A[idx] if part else A, b[idx] if part else b,
+                                           low[:len(idx)], sense)
         z = np.asarray(z, dtype=float)
         if status < 1 or not np.isfinite(z).all():
-            return None, np.inf, status, None
+            return None, np.inf, status, None, None
         active = idx[np.asarray(info["lam"]) != 0.0]
         miss = np.einsum("ij,j->i", A, z) - b
         broken = ((miss > LAZY_SLACK) & ~work).nonzero()[0]
         if not len(broken):
-            return z, fval, status, active
+            return z, fval, status, active, miss
         # of a polygon's sides, the one a point is furthest beyond: the next
         # pass may add its neighbour, but not all sixteen at once
         if len(broken) <= FEW_BROKEN:
@@ -651,17 +671,3 @@ def _qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, start: np.nd
         g = group[order]  # sorted: each polygon's rows together, the furthest first
         first = np.concatenate(([True], g[1:] != g[:-1])).nonzero()[0]
         work[order[first]] = True
-
-
-def _to_trajectory(control: np.ndarray, t0: float, h: float) -> Trajectory:
-    """The B-spline as a piecewise cubic (no BLAS)."""
-    m = len(control) - 3
-    scale = np.array([1.0, 1 / h, 1 / h ** 2, 1 / h ** 3])[:, None]
-    coefs = np.einsum("ab,jbd->jad", BASIS, control[_windows(m)]) * scale
-    return Trajectory.built(t0 + np.arange(m + 1) * h, coefs)
-
-
-@lru_cache(maxsize=16)
-def _windows(m: int) -> np.ndarray:
-    """Indices (M, 4) of each segment's four control points."""
-    return np.arange(m)[:, None] + np.arange(4)[None, :]
