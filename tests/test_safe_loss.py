@@ -272,6 +272,25 @@ def test_a_neighbour_whose_mid_copy_was_due_is_not_taken_for_out_of_range(monkey
     assert s["feasible"]
 
 
+# a fresh probe of the suite found it (held-out random-swap/8, layout seed 603):
+# robot 4 came into robot 2's range; every PLAN copy of it to robot 2 before
+# round 5 was lost, and its SYNC at 2.502 s was all that came
+SYNC_ONLY = {"name": "sync-only", "leader": 1, "algorithm": "adaptive", "seed": 603,
+             "robot_defaults": {"radius": 0.15}, "time": {"t_max": 38.4},
+             "robots": {"generate": "random-swap", "count": 8, "spacing": 1.5, "seed": 603},
+             "radio": {"loss": 0.2}}
+
+
+def test_a_neighbour_heard_only_by_its_sync_is_not_taken_for_out_of_range(monkeypatch):
+    s = manet_sim.simulate(manet_sim.load_scenario(SYNC_ONLY)).summary
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    assert s["feasible"]
+    # without the sign, robot 2 plans round 5 as if robot 4 were out of range
+    monkeypatch.setattr(sp.SafeRoundPlanner, "on_sync", lambda self, msg: None)
+    s = manet_sim.simulate(manet_sim.load_scenario(SYNC_ONLY)).summary
+    assert s["collision_pairs"] == [[2, 4]]
+
+
 # found by a random search of lossy teams (layout as drawn, so the case arises):
 # robot 5 lost every message of robot 8 for four rounds while in range and
 # not yet sensed, took it for out of range, and drove into it (-0.271 m)
@@ -307,12 +326,12 @@ def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the loss gap of docs/safety.md: robot 3 never hears robot 2 and plans as if it "
-    "were out of range until its sensors see it"))
 def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
     # robots 2 and 3 swap head-on past the resting leader; every message of robot 2
-    # to robot 3 is lost (robot 3's to robot 2 come): a loss the models only draw
+    # to robot 3 is lost (robot 3's to robot 2 come): a loss the models only draw.
+    # Robot 3 plans as if robot 2 were out of range until its sensors see it, and
+    # their committed trajectories cross; robot 2, which holds both, plans on its
+    # side of lines between the two braking trajectories (safe_round._braking_lines)
     import manet_sim.world.radio as radio
     original = radio.Radio.transmit
 
@@ -336,3 +355,7 @@ def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
                       {"id": 3, "start": [2.0, 0.05], "goal": [-2.0, 0.05]}]}
     s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    from manet_sim.core import safe_round
+    monkeypatch.setattr(safe_round, "_braking_lines", lambda *args: None)
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    assert s["collision_pairs"] == [[2, 3]]  # keeping the crossing trajectories

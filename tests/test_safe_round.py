@@ -106,6 +106,36 @@ def test_two_robots_that_both_replan_stay_apart_whatever_each_decides():
         assert gap(x, y, t0, t0 + 6.0) >= 2 * R
 
 
+def test_committed_trajectories_that_cross_give_way_to_lines_between_their_braking():
+    # outside the model (loss): two committed trajectories that run into each
+    # other head-on. No line separates them; keeping them is a collision. Both
+    # robots draw the same lines between the two braking trajectories from t0
+    # instead, and both plans keep clear of each other and of the other's braking
+    from manet_sim.core.motion import braking_trajectory
+    a = direct_trajectory([0.0, 0.0], [3.0, 0.0], 1.0, 1.0, t0=0.0)
+    b = direct_trajectory([3.6, 0.05], [0.6, 0.05], 1.0, 1.0, t0=0.0)
+    t0 = 0.75
+    assert gap(a, b, t0, t0 + 6.0) < 2 * R
+
+    def inputs(me, own, other, goal):
+        nb = Neighbour(1 - me, R, 3.0, other, other, 0, True)
+        return RoundInputs(me, 1, t0, own, np.asarray(goal), R, 1.0, 1.0, (nb,), (), CONFIG)
+
+    da = decide(inputs(0, a, b, [3.0, 0.0]))
+    db = decide(inputs(1, b, a, [0.6, 0.05]))
+    assert da.status == "ok" and db.status == "ok"
+    assert da.avoided == (1,) and db.avoided == (0,)
+    brake_a = braking_trajectory(*a.state(t0)[:2], 1.0, t0)
+    brake_b = braking_trajectory(*b.state(t0)[:2], 1.0, t0)
+    assert gap(da.trajectory, db.trajectory, t0, t0 + 6.0) >= 2 * R
+    assert gap(da.trajectory, brake_b, t0, t0 + 6.0) >= 2 * R
+    assert gap(brake_a, db.trajectory, t0, t0 + 6.0) >= 2 * R
+    # when the braking trajectories come too close as well, both keep theirs
+    late = 1.9  # 0.8 m apart, closing at 2 m/s: each brakes 0.5 m
+    assert decide(dataclasses.replace(inputs(0, a, b, [3.0, 0.0]), t_commit=late)).status \
+        == "blocked"
+
+
 def test_a_neighbour_that_should_have_been_heard_keeps_the_robot_on_its_trajectory():
     own = resting([0.0, 0.0], 0.0)
     silent = Neighbour(1, R, 3.0, None, resting([1.0, 0.0], 0.0), 0, True)

@@ -34,6 +34,7 @@ import numpy as np
 
 from .corridor import SIDES, Problem, Solution, furthest, holds_at_rest, solve, solve_each
 from .memo import IdentityMemo
+from .motion import braking_trajectory
 from .separation import canonical, canonical_request, prefetch
 from .trajectory import Trajectory, resting
 
@@ -84,6 +85,7 @@ class Neighbour:
     before_me: bool = True        # it plans first by Algorithm 3, as far as this robot knows
     #                               (read only when ``previous`` is known)
     max_speed: float = 1.0
+    max_accel: float = 1.0
     relayed_silent: bool = False  # expected only because a neighbour of it relayed its plan
     #                               (it fell silent where that neighbour should hear it)
     goal: tuple | None = None     # (x, y) where it is going, if its PLANs say (planner.lane)
@@ -195,6 +197,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
     prefetch([canonical_request(*ask) for ask in asks])
     for (nb, other, kind), ask in zip(clear_of, asks):
         found = canonical(*ask)
+        if found is None and kind is avoided and canonical(*ask[:7], 0.0, *ask[8:]) is None:
+            found = _braking_lines(inp, nb, other, t0)  # keeping them is a collision
         if found is None:
             unseparable.append(nb.index)
             continue
@@ -238,6 +242,24 @@ def decide(inp: RoundInputs) -> RoundDecision:
                                  lane=lane)
     return RoundDecision("kept", own, avoided=tuple(avoided), frozen=tuple(frozen),
                          solves=solves, rows=rows, lane=lane)
+
+
+def _braking_lines(inp: RoundInputs, nb: Neighbour, other: Trajectory, t0: float):
+    """The lines with ``nb`` when the two committed trajectories come
+    closer than R_i + R_j. That happens only outside the model
+    (docs/safety.md, loss): a robot that lost every message of the other
+    planned as if it were out of range, and now the two trajectories cross.
+    Keeping them is then a collision for sure. Both robots hold both, so
+    both can draw the same lines, instead, between the two braking
+    trajectories from the committed states at t0 (each braking at its own
+    ``max_accel``), and each plans on its side of them if it can. None if
+    those come too close too. Best effort: no guarantee is claimed."""
+    p, v, _ = inp.committed.state(t0)
+    q, w, _ = other.state(t0)
+    mine = braking_trajectory(p, v, inp.max_accel, t0)
+    theirs = braking_trajectory(q, w, nb.max_accel, t0)
+    return canonical(inp.me, nb.index, mine, theirs, inp.radius, nb.radius, t0, THRESHOLD, t0,
+                     inp.config.follow_share)
 
 
 def _rests(inp: RoundInputs) -> tuple[bool, int | None]:

@@ -158,6 +158,8 @@ class RobotAgent:
     def _on_sync(self, msg: Sync) -> None:
         if not self.alive:
             return
+        if self.planner is not None and hasattr(self.planner, "on_sync"):
+            self.planner.on_sync(msg)
         out = self.router.on_sync(msg, self.env.now)
         if out:  # an ignored copy changes nothing
             self._routed(out)

@@ -147,6 +147,7 @@ class SafeRoundPlanner(TreeView):
         self._own_near = None  # whom the committed trajectory stays near (its PLANs say so)
         self._last_plan: Plan | None = None  # the newest PLAN sent
         self._plan_heard_at: dict[int, float] = {}  # robot -> when a PLAN of it last came
+        self._sync_heard_at: dict[int, float] = {}  # robot -> when a SYNC it sent last came
         self.reserve = 0.0  # s kept before the commit for the solve (live mode, where it takes time)
         self._resent_at = -np.inf
         self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
@@ -189,6 +190,14 @@ class SafeRoundPlanner(TreeView):
         (docs/safety.md, loss)."""
         if beacon.heard is not None and self.agent.id not in beacon.heard:
             self._answer()
+
+    def on_sync(self, msg) -> None:
+        """A SYNC shows its sender in radio range, as a beacon does
+        (``_heard_since``): under loss it may be all that comes of a robot
+        that has just come into range (docs/safety.md, loss)."""
+        j = self._index_of.get(msg.sender)
+        if j is not None:
+            self._sync_heard_at[j] = self.env.now
 
     def on_plan(self, msg: Plan) -> None:
         j = self._index_of[msg.robot]
@@ -650,13 +659,16 @@ class SafeRoundPlanner(TreeView):
     def _heard_since(self, j: int, k: int, t_start: float) -> bool:
         """Robot j was in radio range lately although every copy of its
         round-(k - 1) plan failed to come: its round-k PLAN came (sent after
-        the missing mid copy), or one of its beacons came less than
+        the missing mid copy), or one of its beacons or SYNCs came less than
         RECENT_BEACON rounds before this round began. Then "not heard" does
         not mean "out of range" (docs/safety.md, loss)."""
         if self.latest.get(j, -1) >= k:
             return True
+        recent = t_start - RECENT_BEACON * self.time.Tc
+        if self._sync_heard_at.get(j, -np.inf) >= recent:
+            return True
         info = self.agent.neighbours.get(self.team[j].id)
-        return info is not None and info.heard_at >= t_start - RECENT_BEACON * self.time.Tc
+        return info is not None and info.heard_at >= recent
 
     def _should_have_heard(self, j: int, latest: Trajectory, missed: int, t_commit: float,
                            k: int) -> bool:
@@ -722,11 +734,12 @@ class SafeRoundPlanner(TreeView):
         own = agent.kinematics.trajectory[me]
         p, v, _ = agent.kinematics.state()
         sensed = set(self._sensed(me).tolist())
-        # a robot heard lately only by its beacons (every copy of its plans
+        # a robot heard lately only by its beacons or SYNCs (every copy of its plans
         # lost) is a neighbour too: it is near, and its plan is missing
         recent = t_start - RECENT_BEACON * self.time.Tc
         beaconed = {self._index_of[rid] for rid, info in agent.neighbours.items()
                     if info.heard_at >= recent}
+        beaconed.update(j for j, at in self._sync_heard_at.items() if at >= recent)
         neighbours = []
         for j in set(self.plans) | sensed | beaconed:
             if j == me:
@@ -761,7 +774,7 @@ class SafeRoundPlanner(TreeView):
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
                 (p[j].copy(), v[j].copy()) if j in sensed else None,
                 previous is None or self._plans_before_me(j),  # read only with a plan
-                other.max_speed, relayed_silent, self.goal_of.get(j)))
+                other.max_speed, other.max_accel, relayed_silent, self.goal_of.get(j)))
         near = []
         relayed_from = agent.router.known_relays()  # a relay deeper than this robot: _relays
         if access is not None:
