@@ -14,7 +14,14 @@ feasible, collisions, travel time, solves), so that a speed-up that changes
 behaviour shows as such. One untimed run per revision comes first (lazy
 imports, caches).
 
-    python benchmarks/revisions.py --base REV [--repeats 4] SCENARIO.yaml ...
+With ``--qps K`` it also times the safe planner's problem alone: the
+situations of ``planner_solve.py`` (knots 4 and 3 neighbours, its seed),
+each solved by both revisions' ``core.corridor.solve`` in turn, ten at a
+time, alternating which goes first; it prints the median of each and the
+largest distance between the two plans (they differ in the last bits when
+the arithmetic changed).
+
+    python benchmarks/revisions.py --base REV [--repeats 4] [--qps 200] [SCENARIO.yaml ...]
 """
 
 from __future__ import annotations
@@ -55,15 +62,53 @@ def one_run(package, path: Path) -> tuple[float, tuple]:
                      s["solver"]["solves"] if s.get("solver") else None)
 
 
+def qps(base_corridor, count: int, rev: str) -> None:
+    """Median solve times of ``count`` of planner_solve.py's safe problems
+    (knots 4, 3 neighbours) under both revisions, interleaved."""
+    import numpy as np
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import planner_solve
+    from manet_sim.core import corridor
+    rng = np.random.default_rng(100 * 4 + 3)  # planner_solve.py's seed for knots 4, 3 neighbours
+    problems = [planner_solve.safe_problem(planner_solve.instance(rng, 3, 4), 4)
+                for _ in range(count)]
+    times = {"base": np.zeros(count), "tree": np.zeros(count)}
+    solvers = (("base", base_corridor.solve), ("tree", corridor.solve))
+    for name, solve in solvers:  # untimed: caches
+        solve(problems[0])
+    far = 0.0
+    for first in range(0, count, 10):
+        chunk = range(first, min(first + 10, count))
+        for name, solve in (solvers if first // 10 % 2 else solvers[::-1]):
+            for i in chunk:
+                t0 = time.perf_counter()
+                solve(problems[i])
+                times[name][i] = time.perf_counter() - t0
+        for i in chunk:
+            a, b = base_corridor.solve(problems[i]), corridor.solve(problems[i])
+            if a.ok and b.ok:
+                ts = np.linspace(problems[i].t0, problems[i].t0 + problems[i].horizon, 41)
+                far = max(far, float(np.abs(a.trajectory.positions(ts)
+                                            - b.trajectory.positions(ts)).max()))
+    med = {k: float(np.median(v)) * 1e3 for k, v in times.items()}
+    print(f"safe QP, knots 4, 3 neighbours, {count} problems: median base {rev} "
+          f"{med['base']:.3f} ms, tree {med['tree']:.3f} ms, tree / base "
+          f"{med['tree'] / med['base']:.3f}; plans at most {far:.1e} m apart\n")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", required=True, help="git revision to compare against")
     ap.add_argument("--repeats", type=int, default=4, help="runs per revision and scenario")
-    ap.add_argument("scenarios", nargs="+", type=Path)
+    ap.add_argument("--qps", type=int, default=0, help="also time this many safe QPs")
+    ap.add_argument("scenarios", nargs="*", type=Path)
     args = ap.parse_args(argv)
     import manet_sim
     with tempfile.TemporaryDirectory() as tmp:
         base = base_package(args.base, Path(tmp))
+        if args.qps:
+            qps(importlib.import_module(BASE_NAME + ".core.corridor"), args.qps, args.base)
         print(f"base {args.base} against the working tree, {args.repeats} runs each, CPU s")
         for path in args.scenarios:
             times: dict[str, list[float]] = {"base": [], "tree": []}
