@@ -348,8 +348,7 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         x = np.zeros((len(past), rows.n))
         x[:, nf - 1] = -normal[past, 0]
         x[:, 2 * nf - 1] = -normal[past, 1]
-        keep = (x != 0.0).any(axis=1)
-        rows.append(x[keep], -(c + gap)[keep], first=True)
+        rows.append(x, -(c + gap), first=True)  # a unit normal: every row moves with X
 
 
 _MOVES = IdentityMemo()

@@ -197,8 +197,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
     prefetch([canonical_request(*ask) for ask in asks])
     for (nb, other, kind), ask in zip(clear_of, asks):
         found = canonical(*ask)
-        if found is None and kind is avoided and canonical(*ask[:7], 0.0, *ask[8:]) is None:
-            found = _braking_lines(inp, nb, other, t0)  # keeping them is a collision
+        if found is None and other is nb.previous:
+            found = _braking_lines(inp, nb, other, t0)
         if found is None:
             unseparable.append(nb.index)
             continue
@@ -253,7 +253,12 @@ def _braking_lines(inp: RoundInputs, nb: Neighbour, other: Trajectory, t0: float
     both can draw the same lines, instead, between the two braking
     trajectories from the committed states at t0 (each braking at its own
     ``max_accel``), and each plans on its side of them if it can. None if
-    those come too close too. Best effort: no guarantee is claimed."""
+    the committed pair keeps R_i + R_j (then keeping it is safe) or the
+    braking pair does not. Best effort: no guarantee is claimed."""
+    start = max(inp.committed.t_start, other.t_start)
+    if canonical(inp.me, nb.index, inp.committed, other, inp.radius, nb.radius, start, 0.0, t0,
+                 inp.config.follow_share) is not None:
+        return None
     p, v, _ = inp.committed.state(t0)
     q, w, _ = other.state(t0)
     mine = braking_trajectory(p, v, inp.max_accel, t0)
