@@ -75,3 +75,28 @@ def test_a_robot_held_at_the_edge_of_reach_searches_along_it_for_the_relay_it_ne
     else:
         end = result.trace.pos[-1][4]
         assert arrival is None and np.hypot(*(end - np.array([3.315, 4.34]))) > 3.0
+
+
+# random-swap/12, layout 14, under the suite's jitter (radio seed 21): robot
+# 9's goal is reachable only through robot 5, at rest at its goal near robot
+# 11. Whenever robot 9 came into range of robot 5, the routing made robot 9
+# robot 5's access robot and robot 5 robot 11's, so robots 5 and 11 both
+# turned their links round to stay near their new access robots; robot 5 was
+# then robot 9's child, not a relay it could hand over to, and robot 9 was
+# still searching at t_max. A robot at its goal now keeps to the relay it
+# already stays near (SafeRoundPlanner._held_relay)
+TURNED_ROUND = {"name": "turned-round", "leader": 1, "seed": 21, "algorithm": "adaptive",
+                "robot_defaults": {"radius": 0.15}, "time": {"t_max": 47.3},
+                "radio": {"jitter": {"model": "exponential", "mean": 0.02}},
+                "robots": {"generate": "random-swap", "count": 12, "spacing": 1.5, "seed": 14}}
+
+
+def test_robots_at_their_goals_keep_their_relays_when_a_newcomer_reorders_the_layers(
+        monkeypatch):
+    from manet_sim.world import safe_planning as sp
+    s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
+    assert s["collisions"] == 0
+    assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_held_relay", lambda self, relays: None)
+    s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
+    assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]

@@ -285,10 +285,42 @@ def test_a_neighbour_heard_only_by_its_sync_is_not_taken_for_out_of_range(monkey
     s = manet_sim.simulate(manet_sim.load_scenario(SYNC_ONLY)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
     assert s["feasible"]
-    # without the sign, robot 2 plans round 5 as if robot 4 were out of range
+    # without the sign, robot 2 plans round 5 as if robot 4 were out of range;
+    # from then on their committed trajectories cross, and only the plan that
+    # breaks their braking lines least (below) keeps them apart
+    from manet_sim.core import safe_round
     monkeypatch.setattr(sp.SafeRoundPlanner, "on_sync", lambda self, msg: None)
     s = manet_sim.simulate(manet_sim.load_scenario(SYNC_ONLY)).summary
+    assert s["collisions"] == 0
+    monkeypatch.setattr(safe_round, "_least_broken", _never)
+    s = manet_sim.simulate(manet_sim.load_scenario(SYNC_ONLY)).summary
     assert s["collision_pairs"] == [[2, 4]]
+
+
+def _never(base, braking):
+    from manet_sim.core.safe_round import Solution
+    return Solution(False, None, np.inf, 0.0, 0, -1)
+
+
+# random-swap/8, layout seed 604, bursts: robot 8 heard nothing of robot 1
+# for a round, and from then on their committed trajectories cross. Robot 1
+# gives way on its side of the lines between their braking trajectories;
+# robot 8, squeezed by robot 4's line as well, finds no plan on its side and
+# takes the one that breaks them least (safe_round._least_broken) instead of
+# keeping its trajectory into robot 1 (docs/safety.md, loss)
+SQUEEZED = {"name": "squeezed", "leader": 1, "algorithm": "adaptive", "seed": 604,
+            "robot_defaults": {"radius": 0.15}, "time": {"t_max": 44.6},
+            "robots": {"generate": "random-swap", "count": 8, "spacing": 1.5, "seed": 604},
+            "radio": {"burst": {"p_bad": 0.05, "p_good": 0.25}}}
+
+
+def test_a_robot_that_cannot_keep_to_its_braking_lines_breaks_them_least(monkeypatch):
+    from manet_sim.core import safe_round
+    s = manet_sim.simulate(manet_sim.load_scenario(SQUEEZED)).summary
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    monkeypatch.setattr(safe_round, "_least_broken", _never)
+    s = manet_sim.simulate(manet_sim.load_scenario(SQUEEZED)).summary
+    assert s["collision_pairs"] == [[1, 8]]
 
 
 # found by a random search of lossy teams (layout as drawn, so the case arises):

@@ -136,6 +136,36 @@ def test_committed_trajectories_that_cross_give_way_to_lines_between_their_braki
         == "blocked"
 
 
+def test_a_robot_squeezed_against_braking_lines_breaks_them_least_and_keeps_every_other_line():
+    # a and b run into each other (as above) while c follows a closely: the
+    # line with c holds a on, the braking lines with b hold it back, and no
+    # plan satisfies both. Keeping a's trajectory would hit b's for sure; the
+    # round takes the plan that breaks the braking lines least, with c's
+    # line kept hard, and says by how much (slack)
+    from manet_sim.core.motion import braking_trajectory
+    a = direct_trajectory([0.0, 0.0], [1.0, 0.0], 1.0, 1.0, t0=0.0)
+    b = direct_trajectory([1.8, 0.05], [0.2, 0.05], 1.0, 1.0, t0=0.0)
+    c = direct_trajectory([-0.34, 0.0], [0.66, 0.0], 1.0, 1.0, t0=0.0)
+    t0 = 0.5
+    assert gap(a, b, t0, t0 + 6.0) < 2 * R
+    nb_b, nb_c = (Neighbour(j, R, 3.0, traj, traj, 0, True) for j, traj in ((1, b), (2, c)))
+
+    def round_with(*neighbours):
+        return decide(RoundInputs(0, 1, t0, a, np.array([1.0, 0.0]), R, 1.0, 1.0, neighbours,
+                                  (), CONFIG))
+
+    assert round_with(nb_b).status == "ok"
+    d = round_with(nb_b, nb_c)
+    assert d.status == "braking" and d.avoided == (1, 2) and d.slack > 0.0
+    assert d.trajectory is not a
+    assert gap(d.trajectory, c, t0, t0 + 6.0) >= 2 * R
+    brake_b = braking_trajectory(*b.state(t0)[:2], 1.0, t0)
+    # b's part of the braking lines keeps it threshold / 2 away; a's plan
+    # breaks its part by at most the slack
+    assert gap(d.trajectory, brake_b, t0, t0 + 6.0) >= 2 * R + CONFIG.margin - d.slack
+    assert gap(d.trajectory, b, t0, t0 + 6.0) > gap(a, b, t0, t0 + 6.0)
+
+
 def test_a_neighbour_that_should_have_been_heard_keeps_the_robot_on_its_trajectory():
     own = resting([0.0, 0.0], 0.0)
     silent = Neighbour(1, R, 3.0, None, resting([1.0, 0.0], 0.0), 0, True)

@@ -104,6 +104,9 @@ class Problem:
     progress: float = 0.5
     smooth: float = 0.01
     bias: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    soft_lines: tuple = ()     # indices into lines: those the slack may break (best effort,
+                               # core.safe_round._braking_lines); the slack is then the most
+                               # any of them is broken by, and the cost makes it as small as it can
 
 
 @dataclass(frozen=True, eq=False)
@@ -306,11 +309,16 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         t1s = np.concatenate([f.t1 for f in families])
         normal = np.concatenate([f.normal for f in families])
         split = np.concatenate([f.split for f in families])
+    soft = None  # per line: the slack may break it (pb.soft_lines)
+    if pb.soft_lines:
+        soft = np.isin(np.repeat(np.arange(len(families)), [len(f) for f in families]),
+                       pb.soft_lines)
     live = t1s > np.maximum(t0s, pb.t0)
     if not live.all():
         if not live.any():
             return
         t0s, t1s, normal, split = t0s[live], t1s[live], normal[live], split[live]
+        soft = None if soft is None else soft[live]
     li, j, d, dt = _line_pieces(pb, st.h, t0s, t1s)
     t_end = pb.t0 + pb.horizon
     past = (t1s > t_end).nonzero()[0]  # lines still in force when the plan rests at its end
@@ -333,6 +341,8 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         x = np.zeros((n_li, 4, rows.n))
         x[..., :nf] = -nx * wo[..., :nf]
         x[..., nf:2 * nf] = -ny * wo[..., :nf]
+        if soft is not None:
+            x[soft[li], :, -1] = -1.0
         rhs = wo[..., nf] * n[:, None, 0] + wo[..., nf + 1] * n[:, None, 1] - c
         keep = (wo[..., :nf] != 0.0).any(axis=2)  # rows no unknown moves are facts
         if np.isfinite(pb.leash):
@@ -348,6 +358,8 @@ def _beyond_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray) -> No
         x = np.zeros((len(past), rows.n))
         x[:, nf - 1] = -normal[past, 0]
         x[:, 2 * nf - 1] = -normal[past, 1]
+        if soft is not None:
+            x[soft[past], -1] = -1.0
         rows.append(x, -(c + gap), first=True)  # a unit normal: every row moves with X
 
 
@@ -509,12 +521,13 @@ def solve_each(pb: Problem, options, until_free: bool = False) -> list[Solution]
     shared: dict[bool, tuple] = {}
     out = []
     for near in options:
-        soft = pb.soft_near and bool(near)
+        soft_near = pb.soft_near and bool(near)
+        soft = soft_near or bool(pb.soft_lines)  # a slack column
         if soft not in shared:
             shared[soft] = _common(pb, st, g0, q0, soft)
         common, H, f = shared[soft]
         rows = common.copy()
-        _near_rows(rows, pb, st, q0, near, soft)
+        _near_rows(rows, pb, st, q0, near, soft_near)
         A, b = rows.matrix()
         z, fval, status, active, miss = _qp(H, f, A, b, rows.working(), rows.groups)
         excess = float(miss.max()) if z is not None and len(b) else 0.0

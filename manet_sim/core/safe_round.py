@@ -38,7 +38,7 @@ from .motion import braking_trajectory
 from .separation import canonical, canonical_request, prefetch
 from .trajectory import Trajectory, resting
 
-Status = Literal["ok", "relaxed", "kept", "blocked", "rest"]
+Status = Literal["ok", "relaxed", "braking", "kept", "blocked", "rest"]
 RELAY_GAIN = 1e-3  # m^2 of cost a relay must save over the access robot
 LANE_GAP = 0.3      # m beyond R_i + R_j: two straight runs that come this close meet
 LANE_MEETINGS = 3   # neighbours whose straight runs meet this robot's before it takes a lane
@@ -164,6 +164,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
     lane = _lane(inp, p0, t0)
     families, avoided, frozen, blocked, unseparable = [], [], [], [], []
     blocking_ahead = []  # the trajectories kept clear of (_aim looks where they are at t0)
+    braking = []  # indices into families of lines between braking trajectories
     clear_of = []  # (neighbour, the trajectory to keep clear of, the list it counts in)
     for nb in inp.neighbours:
         reach = inp.radius + nb.radius
@@ -199,6 +200,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
         found = canonical(*ask)
         if found is None and other is nb.previous:
             found = _braking_lines(inp, nb, other, t0)
+            if found is not None:
+                braking.append(len(families))
         if found is None:
             unseparable.append(nb.index)
             continue
@@ -240,8 +243,25 @@ def decide(inp: RoundInputs) -> RoundDecision:
             return RoundDecision("relaxed", sol.trajectory, near=robot, avoided=tuple(avoided),
                                  frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows,
                                  lane=lane)
+    if braking:
+        sol = _least_broken(base, braking)
+        solves += 1
+        rows += sol.rows
+        if sol.ok:
+            return RoundDecision("braking", sol.trajectory, avoided=tuple(avoided),
+                                 frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows,
+                                 lane=lane)
     return RoundDecision("kept", own, avoided=tuple(avoided), frozen=tuple(frozen),
                          solves=solves, rows=rows, lane=lane)
+
+
+def _least_broken(base: Problem, braking: list[int]) -> Solution:
+    """Keeping a committed trajectory that crosses another is a collision
+    for sure: rather the plan that breaks the lines between braking
+    trajectories (``braking``, indices into ``base.lines``) least, with
+    every other line kept and no range rows (``_braking_lines``). The
+    slack is by how much; best effort, as those lines are."""
+    return solve(_with(base, soft_lines=tuple(braking)))
 
 
 def _braking_lines(inp: RoundInputs, nb: Neighbour, other: Trajectory, t0: float):

@@ -465,11 +465,28 @@ class SafeRoundPlanner(TreeView):
         """The robots to stay near, in order of preference: the access robot,
         then the relays; but a robot at its goal whose access robot says it
         is stalled prefers a relay, which leaves it free to be a deeper
-        relay of that robot (``_relays``)."""
+        relay of that robot (``_relays``); and a robot at its goal otherwise
+        prefers the relay it already stays near, if any: when a new robot
+        comes into range and the routing makes it the access robot of this
+        one, and so this one the access robot of its own relay's children,
+        their links do not all turn round at once (docs/safety.md,
+        Connectivity stalls)."""
         relays = self._relays(access)
-        if relays and self._gap <= self.config.goal_tolerance and self.stalled_of.get(access):
-            return relays + [access]
+        if relays and self._gap <= self.config.goal_tolerance:
+            if self.stalled_of.get(access):
+                return relays + [access]
+            held = self._held_relay(relays)
+            if held is not None:
+                return [held, access] + [j for j in relays if j != held]
         return [access] + relays
+
+    def _held_relay(self, relays: list[int]) -> int | None:
+        """The robot the committed trajectory stays near, if it is one of
+        ``relays`` and its PLANs do not say it is stalled: a stalled relay
+        may need this robot as its own relay, which it cannot be while this
+        one stays near it (``_relays``)."""
+        held = self._index_of.get(self._own_near)
+        return held if held in relays and not self.stalled_of.get(held) else None
 
     def _relays(self, access: int | None) -> list[int]:
         r = self.agent.router
