@@ -78,25 +78,25 @@ def test_a_robot_held_at_the_edge_of_reach_searches_along_it_for_the_relay_it_ne
 
 
 # random-swap/12, layout 14, under the suite's jitter (radio seed 21): robot
-# 9's goal is reachable only through robot 5, at rest at its goal near robot
-# 11. Whenever robot 9 came into range of robot 5, the routing made robot 9
-# robot 5's access robot and robot 5 robot 11's, so robots 5 and 11 both
-# turned their links round to stay near their new access robots; robot 5 was
-# then robot 9's child, not a relay it could hand over to, and robot 9 was
-# still searching at t_max. A robot at its goal now keeps to the relay it
-# already stays near (SafeRoundPlanner._held_relay)
+# 9's goal is reachable only through robot 5, at rest at its goal. When robot
+# 9 came into range of robot 5, the routing made robot 9 robot 5's access
+# robot and robot 5 robot 11's; robot 11 then stayed near robot 5, so robot
+# 5, whose access robot 9 was stalled, had no relay to let go of robot 9 for
+# (robot 11's plan stayed near it) and stayed near robot 9, its parent, not
+# a relay robot 9 could hand over to; robot 9 was still searching at t_max.
+# Two robots that stand still, one at its goal, may now stay near each other
+# (SafeRoundPlanner._stands)
 TURNED_ROUND = {"name": "turned-round", "leader": 1, "seed": 21, "algorithm": "adaptive",
                 "robot_defaults": {"radius": 0.15}, "time": {"t_max": 47.3},
                 "radio": {"jitter": {"model": "exponential", "mean": 0.02}},
                 "robots": {"generate": "random-swap", "count": 12, "spacing": 1.5, "seed": 14}}
 
 
-def test_robots_at_their_goals_keep_their_relays_when_a_newcomer_reorders_the_layers(
-        monkeypatch):
+def test_a_robot_at_its_goal_may_keep_to_a_standing_relay_that_stays_near_it(monkeypatch):
     from manet_sim.world import safe_planning as sp
     s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
     assert s["collisions"] == 0
     assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_held_relay", lambda self, relays: None)
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_stands", lambda self, j: False)
     s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]

@@ -465,28 +465,11 @@ class SafeRoundPlanner(TreeView):
         """The robots to stay near, in order of preference: the access robot,
         then the relays; but a robot at its goal whose access robot says it
         is stalled prefers a relay, which leaves it free to be a deeper
-        relay of that robot (``_relays``); and a robot at its goal otherwise
-        prefers the relay it already stays near, if any: when a new robot
-        comes into range and the routing makes it the access robot of this
-        one, and so this one the access robot of its own relay's children,
-        their links do not all turn round at once (docs/safety.md,
-        Connectivity stalls)."""
+        relay of that robot (``_relays``)."""
         relays = self._relays(access)
-        if relays and self._gap <= self.config.goal_tolerance:
-            if self.stalled_of.get(access):
-                return relays + [access]
-            held = self._held_relay(relays)
-            if held is not None:
-                return [held, access] + [j for j in relays if j != held]
+        if relays and self._gap <= self.config.goal_tolerance and self.stalled_of.get(access):
+            return relays + [access]
         return [access] + relays
-
-    def _held_relay(self, relays: list[int]) -> int | None:
-        """The robot the committed trajectory stays near, if it is one of
-        ``relays`` and its PLANs do not say it is stalled: a stalled relay
-        may need this robot as its own relay, which it cannot be while this
-        one stays near it (``_relays``)."""
-        held = self._index_of.get(self._own_near)
-        return held if held in relays and not self.stalled_of.get(held) else None
 
     def _relays(self, access: int | None) -> list[int]:
         r = self.agent.router
@@ -494,25 +477,38 @@ class SafeRoundPlanner(TreeView):
                 self.cfg.handover <= 0:
             return []
         me = self.agent.id
+        # two robots that stay near each other both leave their parent; but
+        # two that stand still, this one at its goal, stay where they are
+        # (docs/safety.md, Connectivity stalls)
+        standing = self._gap <= self.config.goal_tolerance and bool(self.stalled_of.get(access))
 
         def not_below(m) -> bool:
             # only for a stalled robot (STALLED_ROUNDS without getting nearer its
             # goal): a relay one layer deeper that rests and whose plan stays near
-            # a robot other than this one, itself not staying near this one, so
-            # neither a child of this robot nor a grandchild
+            # a robot other than this one (or stands, see above), itself not
+            # staying near this one, so neither a child of this robot nor a grandchild
             if not self._no_progress():
                 return False
             j = self._index_of[m]
             near = self.near_of.get(j)
             newest = self.plans.get(j, {}).get(self.latest.get(j))
-            return (near is not None and near != me
+            return (near is not None and (near != me or standing and self._stands(j))
                     and self.near_of.get(self._index_of[near]) != me
                     and newest is not None and not moves_after(newest, self.env.now))
-        # not a relay whose own plan stays near this robot: two siblings that
-        # hold on to each other both leave their parent
-        return handover_candidates(
-            self.agent, self._index_of, self.cfg.handover,
-            lambda j: j != access and self.near_of.get(j) != me, not_below)
+
+        def allowed(j) -> bool:
+            if j == access:
+                return False
+            return self.near_of.get(j) != me or standing and self._stands(j)
+        return handover_candidates(self.agent, self._index_of, self.cfg.handover, allowed,
+                                   not_below)
+
+    def _stands(self, j: int) -> bool:
+        """Robot j's newest plan rests from now on, and its PLANs do not say
+        it is stalled (so it rests at its goal, or has only just stopped)."""
+        newest = self.plans.get(j, {}).get(self.latest.get(j))
+        return newest is not None and not moves_after(newest, self.env.now) \
+            and not self.stalled_of.get(j)
 
     def _search(self, k: int, access: int | None) -> np.ndarray:
         """Where this round makes for: the goal, or under ``planner.search`` a
