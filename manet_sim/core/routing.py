@@ -45,6 +45,7 @@ Choices made here, where the paper is silent:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 from .messages import RobotId
 
@@ -70,18 +71,25 @@ class Sync:
 NOTHING: tuple = ()  # what an event that sends nothing returns
 
 
+@lru_cache(maxsize=8)
+def _ranks(order: tuple) -> dict:
+    """Each robot's place in the team order. Every router of a team shares
+    this one table (a team of n robots would otherwise hold n^2 entries)."""
+    return {rid: i for i, rid in enumerate(order)}
+
+
 class Router:
     """One robot's routing database and the rules that change it."""
 
     def __init__(self, me: RobotId, order: tuple, leader: RobotId, Ts: float,
                  timeout: float = 1.5, election: float = 2.0):
-        if me not in order or leader not in order:
+        self.order = tuple(order)
+        self._rank = _ranks(self.order)  # one table for the whole team: read only
+        if me not in self._rank or leader not in self._rank:
             raise ValueError("the robot and the leader must both be in the team order")
         if not election > timeout > 0:
             raise ValueError("need election > timeout > 0")
         self.me = me
-        self.order = tuple(order)
-        self._rank = {rid: i for i, rid in enumerate(self.order)}
         self.n = len(self.order)
         self.Ts, self.timeout, self.election = Ts, timeout, election
         # the database; the mission's first leader is known to every robot
