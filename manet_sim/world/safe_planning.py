@@ -491,10 +491,8 @@ class SafeRoundPlanner(TreeView):
                 return False
             j = self._index_of[m]
             near = self.near_of.get(j)
-            newest = self.plans.get(j, {}).get(self.latest.get(j))
             return (near is not None and (near != me or standing and self._stands(j))
-                    and self.near_of.get(self._index_of[near]) != me
-                    and newest is not None and not moves_after(newest, self.env.now))
+                    and self.near_of.get(self._index_of[near]) != me and self._rests_now(j))
 
         def allowed(j) -> bool:
             if j == access:
@@ -503,12 +501,15 @@ class SafeRoundPlanner(TreeView):
         return handover_candidates(self.agent, self._index_of, self.cfg.handover, allowed,
                                    not_below)
 
-    def _stands(self, j: int) -> bool:
-        """Robot j's newest plan rests from now on, and its PLANs do not say
-        it is stalled (so it rests at its goal, or has only just stopped)."""
+    def _rests_now(self, j: int) -> bool:
+        """Robot j's newest plan heard rests from now on."""
         newest = self.plans.get(j, {}).get(self.latest.get(j))
-        return newest is not None and not moves_after(newest, self.env.now) \
-            and not self.stalled_of.get(j)
+        return newest is not None and not moves_after(newest, self.env.now)
+
+    def _stands(self, j: int) -> bool:
+        """Robot j rests (``_rests_now``) and its PLANs do not say it is
+        stalled: it rests at its goal, or has only just stopped."""
+        return self._rests_now(j) and not self.stalled_of.get(j)
 
     def _search(self, k: int, access: int | None) -> np.ndarray:
         """Where this round makes for: the goal, or under ``planner.search`` a
