@@ -8,6 +8,7 @@ callback per delivery and nothing else (no range checks, no protocol).
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import simpy
@@ -22,6 +23,24 @@ def neighbour_lists(points: np.ndarray, comm_range: float) -> list[list[int]]:
         mask[i] = False
         out.append(np.flatnonzero(mask).tolist())
     return out
+
+
+@contextmanager
+def counting_events():
+    """Count every event SimPy schedules while the block runs, through its
+    public ``Environment.schedule`` (SimPy has no public counter): yields a
+    one-item list holding the count."""
+    count = [0]
+    schedule = simpy.Environment.schedule
+
+    def counted(self, event, priority=simpy.events.NORMAL, delay=0):
+        count[0] += 1
+        return schedule(self, event, priority, delay)
+    simpy.Environment.schedule = counted
+    try:
+        yield count
+    finally:
+        simpy.Environment.schedule = schedule
 
 
 def bare_flood(nbrs: list[list[int]], floods: int, period: float, delay: float,
@@ -45,7 +64,7 @@ def bare_flood(nbrs: list[list[int]], floods: int, period: float, delay: float,
     def deliver(ev):
         nonlocal count
         count += 1
-        j, f = ev._value
+        j, f = ev.value
         if seen[j] != f:
             seen[j] = f
             broadcast(j, f)

@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 import simpy
-from baseline import bare_flood, neighbour_lists
+from baseline import bare_flood, counting_events, neighbour_lists
 
 from manet_sim.core.motion import direct_trajectory
 from manet_sim.core.routing import Router
@@ -72,15 +72,15 @@ def routing_run(n: int, seconds: float, seed: int = 0) -> dict:
         kin.follow(i, waypoints(rng, starts[i], side, seconds))
         agents.append(agent)
         env.process(agent.run(TS, beacon_period=1e9, Tc=TS, depart_at=np.inf))
-    t0 = time.perf_counter()
-    env.run(until=seconds)
-    wall = time.perf_counter() - t0
+    with counting_events() as events:
+        t0 = time.perf_counter()
+        env.run(until=seconds)
+        wall = time.perf_counter() - t0
     delivered = sum(c["delivered"] for c in log.counts(seconds).values())
-    events = next(env._eid)  # events scheduled: a SimPy internal counter
     rounds = int(seconds / TS) + 1
     bare_count, bare_seconds = bare_flood(neighbour_lists(starts, RANGE), rounds, TS, DELAY)
     bare = bare_count / bare_seconds
-    return {"n": n, "wall_s": wall, "events": events, "delivered": delivered,
+    return {"n": n, "wall_s": wall, "events": events[0], "delivered": delivered,
             "broadcasts": len(log), "sim_per_wall": seconds / wall,
             "bare_deliveries_per_s": bare, "peak_mib": resource.getrusage(
                 resource.RUSAGE_SELF).ru_maxrss / 1024}

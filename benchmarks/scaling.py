@@ -52,28 +52,22 @@ HERE = Path(__file__).resolve().parent
 
 
 def plan_run(n: int, seconds: float, profile: bool = False) -> dict:
-    import simpy
-
     import manet_sim
-    events = [0]
-    schedule = simpy.Environment.schedule
-
-    def counting(self, event, priority=1, delay=0):  # every event SimPy queues
-        events[0] += 1
-        return schedule(self, event, priority, delay)
-    simpy.Environment.schedule = counting
+    sys.path.insert(0, str(HERE))
+    from baseline import counting_events
     doc = {"name": f"scaling-{n}", "leader": 1, "algorithm": "adaptive", "seed": 0,
            "robots": {"generate": "crossing-columns", "count": n, "spacing": 1.5},
            "time": {"t_max": seconds}}
     scenario = manet_sim.load_scenario(doc)
     prof = cProfile.Profile() if profile else None
-    t0 = time.perf_counter()
-    if prof:
-        prof.enable()
-    result = manet_sim.simulate(scenario)
-    if prof:
-        prof.disable()
-    wall = time.perf_counter() - t0
+    with counting_events() as events:
+        t0 = time.perf_counter()
+        if prof:
+            prof.enable()
+        result = manet_sim.simulate(scenario)
+        if prof:
+            prof.disable()
+        wall = time.perf_counter() - t0
     rounds = result.trace.rounds.rows
     ms = np.array([r[7] for r in rounds]) if rounds else np.zeros(1)
     out = {"n": n, "wall_s": wall, "sim_s": float(result.summary["t_end"]),
