@@ -79,3 +79,32 @@ def bare_flood(nbrs: list[list[int]], floods: int, period: float, delay: float,
     t0 = time.perf_counter()
     env.run()
     return count, time.perf_counter() - t0
+
+
+def reference_rates(repeats: int = 3) -> tuple[float, float]:
+    """How fast this machine is right now, on work that does not change with
+    the project: deliveries per second of the bare flood on a 100-robot
+    grid, and microseconds per small-array numpy step (one einsum, one
+    concatenate and one hypot on the sizes a planning round uses), each the
+    best of ``repeats``. A slow hour shows as a lower rate and more
+    microseconds, so pages written at different times can be compared."""
+    side = 10
+    idx = np.arange(side * side)
+    points = np.c_[idx % side, idx // side].astype(float)
+    nbrs = neighbour_lists(points, 1.05)
+    floods = 1000
+    rate = max(count / seconds for count, seconds in
+               (bare_flood(nbrs, floods, 1.0, 0.002) for _ in range(repeats)))
+    rng = np.random.default_rng(0)
+    maps, coefs = rng.normal(size=(24, 4, 4)), rng.normal(size=(24, 4, 2))
+    steps = 5000
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            pts = np.einsum("pab,pbd->pad", maps, coefs)
+            both = np.concatenate([pts, coefs])
+            np.hypot(both[..., 0], both[..., 1])
+        best = min(best, time.perf_counter() - t0)
+    return rate, best / steps * 1e6
+

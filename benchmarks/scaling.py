@@ -159,6 +159,9 @@ def main() -> None:
             r = plan_run(n, seconds, args.profile_case) if kind == "plan" else route_run(n, seconds)
         print(json.dumps(r))
         return
+    sys.path.insert(0, str(HERE))
+    from baseline import reference_rates
+    start_ref = reference_rates()
     plan = [int(x) for x in args.plan.split(",") if x]
     route = [int(x) for x in args.route.split(",") if x]
     profiled = max([n for n in plan if n <= 64], default=None)
@@ -198,6 +201,13 @@ def main() -> None:
         print(f"\nmission: {r['n']} robots, crossing columns, until all arrive: wall "
               f"{r['wall_s']:.1f} s, travel {travel} s, feasible {r['feasible']}, collisions "
               f"{r['collisions']}, peak {r['peak_mib']:.0f} MiB", flush=True)
+    end_ref = reference_rates()
+    print("\nmachine reference (work that does not change with the project; a slower hour "
+          "shows as fewer deliveries and more microseconds):\n"
+          f"  bare SimPy flood, 100-robot grid: {start_ref[0]:,.0f} deliveries/s at the start, "
+          f"{end_ref[0]:,.0f} at the end\n"
+          f"  small-array numpy step: {start_ref[1]:.1f} us at the start, {end_ref[1]:.1f} us "
+          "at the end")
     if profile:
         print(f"\nprofile of the N = {profiled} run, top 10 by cumulative time:\n{profile}")
 
