@@ -26,7 +26,10 @@ and summary rows and are left out of the totals (``--no-held-out`` skips
 them). The held-out random swaps of 12 then run again under delays and
 jitter with ten other seeds each for the radio's draws (``RADIO_SEEDS``):
 one seed per layout is a sample, and this table says how often a run
-stalls or collides over more of them. It is left out of the totals too.
+stalls or collides over more of them. It is left out of the totals too, as
+is the bursty-loss search: random swaps of 5, 7 and 9 robots with layout
+seeds 3000-3099 under bursty loss alone, which measures how often the loss
+gap of docs/safety.md ends in a collision.
 
 The same layout under `direct` (straight to the goal, collisions ignored)
 runs once per case with no fault: its travel time is the lower bound the
@@ -84,6 +87,7 @@ class Case:
     seed: int = 0  # the scenario's seed, and the layout's for random-swap
     held_out: bool = False  # not one of the layouts the planner was worked out on
     radio_seed: int | None = None  # the scenario's seed, if not ``seed`` (RADIO_SEEDS)
+    loss_search: bool = False  # one of LOSS_SEARCH: bursty loss only
 
     @property
     def label(self) -> str:
@@ -94,6 +98,8 @@ class Case:
     def section(self) -> str:
         if self.radio_seed is not None:
             return f"{self.family} (held out, radio seeds {RADIO_SEED_RANGE})"
+        if self.loss_search:
+            return f"{self.family} (held out, bursty-loss search, layout seeds {LOSS_SEARCH_RANGE})"
         return self.family + (" (held out)" if self.held_out else "")
 
 
@@ -118,6 +124,15 @@ RADIO_SEED_RANGE = "20-29"
 RADIO_FAULTS = ("delay 1-20 ms", "jitter exp 20 ms")
 RADIO_SEEDS = [Case("random-swap", 12, s, held_out=True, radio_seed=r)
                for s in range(7, 17) for r in range(20, 30)]
+
+# many small random swaps under bursty loss alone: how often the loss gap of
+# docs/safety.md (a robot that lost every message of a neighbour in range
+# plans as if it were out of range) ends in a collision (their own table,
+# not in the totals)
+BURSTS = "burst 0.05/0.25"
+LOSS_SEARCH_RANGE = "3000-3099"
+LOSS_SEARCH = [Case("random-swap", n, s, held_out=True, loss_search=True)
+               for n in (5, 7, 9) for s in range(3000, 3100)]
 
 
 def parse_layouts(text: str) -> list[Case]:
@@ -146,7 +161,7 @@ def faults(case: Case, direct_s: float) -> dict[str, dict]:
         "jitter exp 20 ms": {"radio.jitter": {"model": "exponential", "mean": 0.02}},
         "loss 10%": {"radio.loss": 0.1},
         "loss 20%": {"radio.loss": 0.2},
-        "burst 0.05/0.25": {"radio.burst": {"p_bad": 0.05, "p_good": 0.25}},
+        BURSTS: {"radio.burst": {"p_bad": 0.05, "p_good": 0.25}},
         f"robot {middle} fails": {"events": [{"t": t_fail, "fail": middle}]},
         "leader fails": {"events": [{"t": t_fail, "fail": 1}]},
         BRAKE: {"events": [{"t": t_fail, "fail": middle, "mode": "brake"}]},
@@ -285,7 +300,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.quick or c.count <= 8]
     if not args.quick and not args.no_held_out:
-        cases += HELD_OUT + RADIO_SEEDS
+        cases += HELD_OUT + RADIO_SEEDS + LOSS_SEARCH
     if args.layouts:
         try:
             cases = parse_layouts(args.layouts)
@@ -314,7 +329,8 @@ def main(argv=None) -> int:
             t_max = round(3 * d + 20, 1)
             for name, overrides in faults(c, d).items():
                 if args.quick and name not in QUICK_FAULTS or c.held_out and name == BRAKE \
-                        or c.radio_seed is not None and name not in RADIO_FAULTS:
+                        or c.radio_seed is not None and name not in RADIO_FAULTS \
+                        or c.loss_search and name != BURSTS:
                     continue
                 jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
         print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
@@ -365,7 +381,7 @@ PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", 
 
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     families = list(dict.fromkeys(c.section for c in bound))
-    radio_sections = {c.section for c in bound if c.radio_seed is not None}
+    apart = {c.section for c in bound if c.radio_seed is not None or c.loss_search}
     sections, summary_rows = [], []
     all_recs, held_recs = [], []
     for fam in families:
@@ -389,8 +405,8 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         sections.append((fam, rows))
         kept = [(r, d) for r, d, k in zip(fam_recs, fam_direct, fam_keys) if k != BRAKE]
         summary_rows.append(row(fam, "all (coast)", *map(list, zip(*kept))))
-        if fam in radio_sections:
-            continue  # its own table: the same layouts again
+        if fam in apart:
+            continue  # its own table: the same layouts again, or a search under one fault
         if fam.endswith("(held out)"):
             held_recs += kept
         else:
@@ -409,11 +425,15 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
                   if depth else "")
     command = "python benchmarks/safety.py" + "".join(
         f" {shlex.quote(a)}" for a in (sys.argv[1:] if argv is None else argv))
+    listed = [c.label for c in bound if c.radio_seed is None and not c.loss_search]
+    if any(c.radio_seed is not None for c in bound):
+        listed.append(f"the held-out random-swap/12 layouts again with radio seeds "
+                      f"{RADIO_SEED_RANGE}")
+    if any(c.loss_search for c in bound):
+        listed.append(f"random-swap/5, /7 and /9 with layout seeds {LOSS_SEARCH_RANGE} under "
+                      "bursty loss alone")
     ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
-           f"{args.workers} workers; cases: "
-           f"{', '.join(c.label for c in bound if c.radio_seed is None)}"
-           + (f", and the held-out random-swap/12 layouts again with radio seeds "
-              f"{RADIO_SEED_RANGE}" if any(c.radio_seed is not None for c in bound) else ""))
+           f"{args.workers} workers; cases: {', '.join(listed)}")
     head = COLUMNS
     for fam, rows in sections:
         print(f"\n## {fam}\n\n{text_table(head, rows)}")
