@@ -177,6 +177,19 @@ UNLINKED = (f"the goals of the robots that did not fail are not connected within
 QUICK_FAULTS = ("none", "loss 10%")
 
 
+def runs_under(case: Case, fault: str, quick: bool = False) -> bool:
+    """Does the suite run ``case`` under ``fault``? The held-out layouts
+    skip the brake, the radio-seed repeats run delays and jitter only, the
+    bursty-loss search bursts only, and ``--quick`` two faults."""
+    if quick and fault not in QUICK_FAULTS or case.held_out and fault == BRAKE:
+        return False
+    if case.radio_seed is not None:
+        return fault in RADIO_FAULTS
+    if case.loss_search:
+        return fault == BURSTS
+    return True
+
+
 def scenario(case: Case, overrides: dict, *, algorithm: str = "adaptive",
              profile: str = "safe", t_max: float = 60.0) -> dict:
     doc = copy.deepcopy(BASE)
@@ -328,11 +341,8 @@ def main(argv=None) -> int:
         for c, d in bound.items():
             t_max = round(3 * d + 20, 1)
             for name, overrides in faults(c, d).items():
-                if args.quick and name not in QUICK_FAULTS or c.held_out and name == BRAKE \
-                        or c.radio_seed is not None and name not in RADIO_FAULTS \
-                        or c.loss_search and name != BURSTS:
-                    continue
-                jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
+                if runs_under(c, name, args.quick):
+                    jobs[(c, name)] = scenario(c, overrides, profile=args.profile, t_max=t_max)
         print(f"planner runs: {len(jobs)} ({args.profile} profile, {args.workers} workers)",
               file=sys.stderr)
         recs = execute(pool, jobs, weight=lambda k: k[0].count ** 2 * jobs[k]["time"]["t_max"])

@@ -32,3 +32,17 @@ def test_bad_layouts_exit_2_before_any_run(capsys):
         safety.main(["--layouts", "spiral/8"])
     assert stop.value.code == 2
     assert "--layouts 'spiral/8'" in capsys.readouterr().err
+
+
+def test_each_kind_of_case_runs_under_its_own_faults():
+    names = list(safety.faults(safety.Case("random-swap", 9, 1), 10.0))
+    assert len(names) == 9 and safety.BURSTS in names and safety.BRAKE in names
+
+    def ran(case, quick=False):
+        return [n for n in names if safety.runs_under(case, n, quick)]
+    assert ran(safety.Case("random-swap", 9, 1)) == names
+    assert ran(safety.Case("random-swap", 9, 1, held_out=True)) == names[:-1]  # no brake
+    assert ran(safety.RADIO_SEEDS[0]) == list(safety.RADIO_FAULTS)
+    assert ran(safety.LOSS_SEARCH[0]) == [safety.BURSTS]
+    assert ran(safety.Case("circle-swap", 4), quick=True) == list(safety.QUICK_FAULTS)
+    assert {c.count for c in safety.LOSS_SEARCH} == {5, 7, 9} and len(safety.LOSS_SEARCH) == 300
