@@ -108,3 +108,14 @@ def reference_rates(repeats: int = 3) -> tuple[float, float]:
         best = min(best, time.perf_counter() - t0)
     return rate, best / steps * 1e6
 
+
+def reference_lines(start: tuple[float, float], end: tuple[float, float]) -> str:
+    """``reference_rates`` taken at the start and at the end of a benchmark,
+    as the lines it prints."""
+    return ("machine reference (work that does not change with the project; a slower hour "
+            "shows as fewer deliveries and more microseconds):\n"
+            f"  bare SimPy flood, 100-robot grid: {start[0]:,.0f} deliveries/s at the start, "
+            f"{end[0]:,.0f} at the end\n"
+            f"  small-array numpy step: {start[1]:.1f} us at the start, {end[1]:.1f} us "
+            "at the end")
+

@@ -13,7 +13,10 @@ that cross its way 1-3 m ahead. The same situations go to both paths:
   neighbour's run (``core.separation``), and the plan is leashed to 1.1 m.
 
 The table gives median, p90 and p99 solve times in ms on one core and the
-share of solves that ended feasible, per path, knots and neighbours.
+share of solves that ended feasible, per path, knots and neighbours. Each
+situation is solved ``--repeats`` times on each path and its fastest solve
+counts: the machine's speed swings within minutes (the machine reference at
+the end shows by how much), and only ever adds time.
 
 Then the QP solvers: every QP the safe path built above (knots 4 and 8) is
 solved again by DAQP, quadprog, OSQP and Clarabel (those installed:
@@ -22,7 +25,7 @@ objective each reaches against DAQP's and the largest row violation.
 Last, scenario 1 is simulated end to end (world and metrics, no files, no
 plots) under each algorithm.
 
-    python benchmarks/planner_solve.py [--instances 200] [--qps 200]
+    python benchmarks/planner_solve.py [--instances 200] [--qps 200] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -66,17 +69,20 @@ def instance(rng: np.random.Generator, neighbours: int, knots: int):
     return Problem(0.0, p0, v0, a0, goal, TP, knots, 1.0, 1.0, avoid=tuple(avoid))
 
 
-def solve_times(knots: int, neighbours: int, count: int, seed: int):
+def solve_times(knots: int, neighbours: int, count: int, seed: int, repeats: int = 1):
+    """SLSQP cold and warm on ``count`` situations: per situation the least
+    time of ``repeats`` solves (ms), and the feasible shares."""
     rng = np.random.default_rng(seed)
     cold, warm, ok_cold, ok_warm = [], [], 0, 0
     for _ in range(count):
         pb = instance(rng, neighbours, knots)
-        first = solve(pb)
+        first = min((solve(pb) for _ in range(repeats)), key=lambda sol: sol.seconds)
         cold.append(first.seconds)
         ok_cold += first.ok
         p, v, a = first.trajectory.state(TC)
         nxt = dataclasses.replace(pb, t0=TC, position=p, velocity=v, acceleration=a)
-        second = solve(nxt, warm=first.trajectory)
+        second = min((solve(nxt, warm=first.trajectory) for _ in range(repeats)),
+                     key=lambda sol: sol.seconds)
         warm.append(second.seconds)
         ok_warm += second.ok
     return np.array(cold) * 1e3, np.array(warm) * 1e3, ok_cold / count, ok_warm / count
@@ -121,15 +127,19 @@ class Recorder:
         self.daqp.solve = self.original
 
 
-def safe_solve_times(knots: int, neighbours: int, count: int, seed: int):
-    """The safe path on the situations ``solve_times`` uses (same seed)."""
+def safe_solve_times(knots: int, neighbours: int, count: int, seed: int, repeats: int = 1):
+    """The safe path on the situations ``solve_times`` uses (same seed):
+    per situation the least time of ``repeats`` solves (ms)."""
     rng = np.random.default_rng(seed)
     ms, ok = [], 0
     for _ in range(count):
         pb = safe_problem(instance(rng, neighbours, knots), knots)
-        t0 = time.perf_counter()
-        sol = corridor.solve(pb)
-        ms.append((time.perf_counter() - t0) * 1e3)
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            sol = corridor.solve(pb)
+            best = min(best, time.perf_counter() - t0)
+        ms.append(best * 1e3)
         ok += sol.ok
     return np.array(ms), ok / count
 
@@ -258,14 +268,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--instances", type=int, default=200)
     parser.add_argument("--qps", type=int, default=200, help="QPs in the solver comparison")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="solves per situation, of which the fastest counts")
     args = parser.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from baseline import reference_lines, reference_rates
+    start_ref = reference_rates()
     print(f"{'path':>12} {'knots':>5} {'nbrs':>4} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} "
           f"{'feasible':>8} {'vs SLSQP warm':>13}")
     cases = [(knots, neighbours, 100 * knots + neighbours)
              for knots in (4, 8) for neighbours in range(4)]
     for knots, neighbours, seed in cases:
-        cold, warm, ok_c, ok_w = solve_times(knots, neighbours, args.instances, seed)
-        safe, ok_s = safe_solve_times(knots, neighbours, args.instances, seed)
+        cold, warm, ok_c, ok_w = solve_times(knots, neighbours, args.instances, seed,
+                                             args.repeats)
+        safe, ok_s = safe_solve_times(knots, neighbours, args.instances, seed, args.repeats)
         for label, ms, ok in (("SLSQP cold", cold, ok_c), ("SLSQP warm", warm, ok_w),
                               ("safe QP", safe, ok_s)):
             ratio = np.median(warm) / np.median(ms)
@@ -292,6 +308,8 @@ def main() -> None:
     print("scenario 1, whole simulation (world + metrics), best of 3:")
     for algorithm, seconds in scenario_1_wall_times().items():
         print(f"  {algorithm:<15} {seconds:.2f} s")
+    print()
+    print(reference_lines(start_ref, reference_rates()))
 
 
 if __name__ == "__main__":

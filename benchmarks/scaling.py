@@ -160,7 +160,7 @@ def main() -> None:
         print(json.dumps(r))
         return
     sys.path.insert(0, str(HERE))
-    from baseline import reference_rates
+    from baseline import reference_lines, reference_rates
     start_ref = reference_rates()
     plan = [int(x) for x in args.plan.split(",") if x]
     route = [int(x) for x in args.route.split(",") if x]
@@ -201,13 +201,7 @@ def main() -> None:
         print(f"\nmission: {r['n']} robots, crossing columns, until all arrive: wall "
               f"{r['wall_s']:.1f} s, travel {travel} s, feasible {r['feasible']}, collisions "
               f"{r['collisions']}, peak {r['peak_mib']:.0f} MiB", flush=True)
-    end_ref = reference_rates()
-    print("\nmachine reference (work that does not change with the project; a slower hour "
-          "shows as fewer deliveries and more microseconds):\n"
-          f"  bare SimPy flood, 100-robot grid: {start_ref[0]:,.0f} deliveries/s at the start, "
-          f"{end_ref[0]:,.0f} at the end\n"
-          f"  small-array numpy step: {start_ref[1]:.1f} us at the start, {end_ref[1]:.1f} us "
-          "at the end")
+    print("\n" + reference_lines(start_ref, reference_rates()))
     if profile:
         print(f"\nprofile of the N = {profiled} run, top 10 by cumulative time:\n{profile}")
 
