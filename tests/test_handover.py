@@ -32,7 +32,7 @@ def test_relays_one_layer_deeper_only_fill_the_places_the_others_leave():
     assert handover_candidates(agent, index_of, 4, deeper={4: False, 5: True}.get) == [2, 1, 4]
 
 
-@pytest.mark.parametrize("count, seed", [(6, 3), (12, 2), (12, 6)])
+@pytest.mark.parametrize("count, seed", [(6, 3), (12, 2), (12, 6), (12, 4015)])
 def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     # 6 / 3: robot 5's goal is 3.19 m from the leader and only robot 6, one
     # layer deeper and at rest at its goal, can relay it there. 12 / 2: robot
@@ -40,7 +40,9 @@ def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     # needs it as its relay (planner.keep_reach). 12 / 6: robot 6's goal is
     # within reach only of its children 4 and 12; robot 4, at its goal, stays
     # near robot 5 instead once robot 6's PLAN says it is stalled, and so can
-    # be robot 6's deeper relay
+    # be robot 6's deeper relay. 12 / 4015: robot 8 rests 2.96 m from robot 4,
+    # the relay that reaches its goal, just outside the range polygon that
+    # points at that goal (the next test)
     doc = {"name": "handover", "leader": 1, "seed": seed, "algorithm": "adaptive",
            "robot_defaults": {"radius": 0.15}, "time": {"t_max": 40.0},
            "robots": {"generate": "random-swap", "count": count, "spacing": 1.5, "seed": seed}}
@@ -48,6 +50,31 @@ def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     assert s["collisions"] == 0
     assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
     assert s["comm_failure_pct"] <= 1.0  # issue 13's bar for comm failure
+
+
+def test_a_robot_outside_the_goals_range_polygon_but_in_reach_can_hand_over():
+    # the relay rests at the origin; the robot rests 2.96 m from it, its goal
+    # 2.85 m from it and 6.7 degrees off: inside the reach, but the polygon
+    # with a corner towards the goal reaches only about 2.95 m in the robot's
+    # direction, so no plan near the relay could start; the polygon with a
+    # corner towards the robot holds both
+    from manet_sim.core import corridor
+    from manet_sim.core.trajectory import resting
+
+    def polar(r, degrees):
+        a = np.radians(degrees)
+        return np.array([r * np.cos(a), r * np.sin(a)])
+    relay = resting([0.0, 0.0], 0.0)
+    pb = corridor.Problem(10.0, polar(2.96, 91.2), np.zeros(2), np.zeros(2), polar(2.854, 97.9),
+                          2.0, 8, 1.0, 1.0, 0.15, leash=1.1, near=((relay, 3.0),))
+    towards_goal = corridor._towards(pb.goal)
+    bound = corridor._reach_bound(3.0, pb.range_margin_rest, None)
+    assert (towards_goal @ pb.position).max() > bound  # outside the goal's polygon
+    sol = corridor.solve(pb)
+    assert sol.ok
+    assert np.hypot(*(sol.trajectory.end_position - pb.position)) > 0.1  # on its way
+    ends = sol.trajectory.positions(np.linspace(10.0, 12.0, 81))
+    assert np.hypot(ends[:, 0], ends[:, 1]).max() <= 3.0 - pb.range_margin_rest + 1e-6
 
 
 # Robot 5's goal is 3.4 m from robot 2, its access robot, and 2.9 m from
@@ -84,19 +111,24 @@ def test_a_robot_held_at_the_edge_of_reach_searches_along_it_for_the_relay_it_ne
 # 5, whose access robot 9 was stalled, had no relay to let go of robot 9 for
 # (robot 11's plan stayed near it) and stayed near robot 9, its parent, not
 # a relay robot 9 could hand over to; robot 9 was still searching at t_max.
-# Two robots that stand still, one at its goal, may now stay near each other
-# (SafeRoundPlanner._stands)
+# The range polygon turned towards a robot outside the goal's polygon
+# (corridor._oriented) lets the robots on the way hand over instead
 TURNED_ROUND = {"name": "turned-round", "leader": 1, "seed": 21, "algorithm": "adaptive",
                 "robot_defaults": {"radius": 0.15}, "time": {"t_max": 47.3},
                 "radio": {"jitter": {"model": "exponential", "mean": 0.02}},
                 "robots": {"generate": "random-swap", "count": 12, "spacing": 1.5, "seed": 14}}
 
 
-def test_a_robot_at_its_goal_may_keep_to_a_standing_relay_that_stays_near_it(monkeypatch):
-    from manet_sim.world import safe_planning as sp
+def test_a_robot_whose_relay_stayed_near_it_still_arrives(monkeypatch):
+    from manet_sim.core import corridor
     s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
     assert s["collisions"] == 0
     assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_stands", lambda self, j: False)
+    assert s["comm_failure_pct"] < 2.0
+
+    def towards_goal(pb, traj, centre, reach, margin, moves):
+        goal = corridor._towards(np.asarray(pb.goal, float) - traj.end_position)
+        return corridor._polygon(pb, centre, reach, margin, moves, goal)[:2]
+    monkeypatch.setattr(corridor, "_oriented", towards_goal)
     s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]

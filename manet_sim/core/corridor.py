@@ -20,7 +20,9 @@ the free control points and exact over whole intervals (Bernstein points,
   the free points: one length unknown per free point;
 * on its side of each separating line (``core.separation``) with ``margin``;
 * within the radio reach of the robot it must stay near, inside an
-  inscribed polygon (hard, or with one slack variable when ``soft_near``).
+  inscribed polygon with a corner towards the goal, or towards the robot
+  when only that one holds where it is (``_oriented``; hard, or with one
+  slack variable when ``soft_near``).
 
 The cost is the paper's |p(t0 + Tp) - goal|^2 plus ``progress`` times the
 mean squared distance to the goal over the horizon (so that moving now beats
@@ -476,14 +478,9 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     for traj, reach in near:
         moves = moves_after(traj, pb.t0)
         margin = pb.range_margin if moves else pb.range_margin_rest
-        e = _towards(np.asarray(pb.goal, float) - traj.end_position)
         j, bz, w, centre, tails = _NEAR.get((traj,), (pb.t0, pb.knots, pb.horizon),
                                             lambda: _near_geometry(pb, st, traj))
-        here = None
-        if pb.keep_reach and not moves:
-            off0 = pb.position[None, :] - centre
-            here = float((off0[:, None, 0] * e[None, :, 0] + off0[:, None, 1] * e[None, :, 1]).max())
-        bound = _reach_bound(reach, margin, here)
+        e, bound = _oriented(pb, traj, centre, reach, margin, moves)
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
         rel = o - centre
@@ -501,6 +498,38 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
         rhs = bound - (rel[point, 0] * ex + rel[point, 1] * ey)
         extra = {rows.edges: np.full(len(x), -1.0)} if soft else None
         rows.add(x, rhs, extra, sides=point)
+
+
+def _oriented(pb: Problem, traj: Trajectory, centre: np.ndarray, reach: float, margin: float,
+              moves: bool) -> tuple[np.ndarray, float]:
+    """The range polygon's normals and bound for staying near ``traj``: a
+    corner towards the goal (``_towards``), unless that polygon leaves out
+    where the robot is now and one with a corner towards the robot does
+    not. The inscribed polygon reaches the full radius only at its corners,
+    so a robot near the edge of the reach but a few degrees off the goal's
+    corner may lie outside the goal's polygon, and then no plan near that
+    robot could start (docs/model.md)."""
+    e, bound, holds = _polygon(pb, centre, reach, margin, moves,
+                               _towards(np.asarray(pb.goal, float) - traj.end_position))
+    if not holds:
+        turned, turned_bound, turned_holds = _polygon(pb, centre, reach, margin, moves,
+                                                      _towards(pb.position - centre[0]))
+        if turned_holds:
+            return turned, turned_bound
+    return e, bound
+
+
+def _polygon(pb: Problem, centre: np.ndarray, reach: float, margin: float, moves: bool,
+             e: np.ndarray) -> tuple[np.ndarray, float, bool]:
+    """The range polygon with normals ``e``: (e, its bound, whether it holds
+    where the robot is now, against where the other robot is at t0)."""
+    here = None
+    if pb.keep_reach and not moves:
+        off0 = pb.position[None, :] - centre
+        here = float((off0[:, None, 0] * e[None, :, 0] + off0[:, None, 1] * e[None, :, 1]).max())
+    bound = _reach_bound(reach, margin, here)
+    start = pb.position - centre[0]
+    return e, bound, float((e[:, 0] * start[0] + e[:, 1] * start[1]).max()) <= bound
 
 
 def solve(pb: Problem) -> Solution:

@@ -477,27 +477,22 @@ class SafeRoundPlanner(TreeView):
                 self.cfg.handover <= 0:
             return []
         me = self.agent.id
-        # two robots that stay near each other both leave their parent; but
-        # two that stand still, this one at its goal, stay where they are
-        # (docs/safety.md, Connectivity stalls)
-        standing = self._gap <= self.config.goal_tolerance and bool(self.stalled_of.get(access))
 
         def not_below(m) -> bool:
             # only for a stalled robot (STALLED_ROUNDS without getting nearer its
             # goal): a relay one layer deeper that rests and whose plan stays near
-            # a robot other than this one (or stands, see above), itself not
-            # staying near this one, so neither a child of this robot nor a grandchild
+            # a robot other than this one, itself not staying near this one, so
+            # neither a child of this robot nor a grandchild
             if not self._no_progress():
                 return False
             j = self._index_of[m]
             near = self.near_of.get(j)
-            return (near is not None and (near != me or standing and self._stands(j))
+            return (near is not None and near != me
                     and self.near_of.get(self._index_of[near]) != me and self._rests_now(j))
 
         def allowed(j) -> bool:
-            if j == access:
-                return False
-            return self.near_of.get(j) != me or standing and self._stands(j)
+            # two robots that stay near each other would both leave their parent
+            return j != access and self.near_of.get(j) != me
         return handover_candidates(self.agent, self._index_of, self.cfg.handover, allowed,
                                    not_below)
 
@@ -505,11 +500,6 @@ class SafeRoundPlanner(TreeView):
         """Robot j's newest plan heard rests from now on."""
         newest = self.plans.get(j, {}).get(self.latest.get(j))
         return newest is not None and not moves_after(newest, self.env.now)
-
-    def _stands(self, j: int) -> bool:
-        """Robot j rests (``_rests_now``) and its PLANs do not say it is
-        stalled: it rests at its goal, or has only just stopped."""
-        return self._rests_now(j) and not self.stalled_of.get(j)
 
     def _search(self, k: int, access: int | None) -> np.ndarray:
         """Where this round makes for: the goal, or under ``planner.search`` a
