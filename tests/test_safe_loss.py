@@ -101,11 +101,30 @@ def test_a_robot_missing_from_a_neighbours_plan_or_beacon_sends_its_own_again(mo
         assert np.all(np.diff(times) >= sp.RESEND_GAP - 1e-12)
 
 
-def test_without_loss_a_plan_holds_every_neighbour_in_range():
-    """No loss: every PLAN lists the robots in range whose plans it got, so
-    answers are rare (only robots that just came into range)."""
-    s = manet_sim.simulate(lossy(loss=0.0)).summary
-    assert s["solver"]["resent"] <= 0.01 * s["traffic"]["PLAN"]["sent"]
+def test_without_loss_a_plan_holds_every_neighbour_in_range(monkeypatch):
+    """No loss: every PLAN lists the robots in range whose plans it got, so a
+    robot answers a PLAN that lacks it only when it was out of range of that
+    PLAN's sender both when it sent its previous plan and when it sent the
+    mid copy of it: robots that have just come into range."""
+    answers = []
+    original = sp.SafeRoundPlanner._answer_if_unheard
+
+    def spy(self, msg):
+        if msg.holds is not None and self.agent.id not in msg.holds:
+            answers.append((self.agent.index, self._index_of[msg.robot], msg.round))
+        return original(self, msg)
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_answer_if_unheard", spy)
+    scenario = lossy(loss=0.0)
+    result = manet_sim.simulate(scenario)
+    assert answers  # such meetings happen in this run, so the check below says something
+    tc, reach = scenario.time.Tc, 3.0
+    offset = scenario.planner.wait_fraction * tc
+    t, pos = np.asarray(result.trace.t), np.asarray(result.trace.pos)
+    for me, other, k in answers:
+        for sent in ((k - 1) * tc + offset, k * tc):  # the previous plan, then its mid copy
+            i = int(np.argmin(np.abs(t - sent)))
+            assert abs(t[i] - sent) < 1e-9
+            assert np.hypot(*(pos[i, me] - pos[i, other])) > reach, (me, other, k, sent)
 
 
 def test_a_robot_plans_against_its_access_robots_plan_whenever_it_comes_in_time(monkeypatch):
