@@ -118,4 +118,3 @@ def reference_lines(start: tuple[float, float], end: tuple[float, float]) -> str
             f"{end[0]:,.0f} at the end\n"
             f"  small-array numpy step: {start[1]:.1f} us at the start, {end[1]:.1f} us "
             "at the end")
-

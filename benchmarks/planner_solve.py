@@ -39,6 +39,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from baseline import reference_lines, reference_rates
 
 import manet_sim
 from manet_sim.core import corridor
@@ -271,8 +272,6 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3,
                         help="solves per situation, of which the fastest counts")
     args = parser.parse_args()
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from baseline import reference_lines, reference_rates
     start_ref = reference_rates()
     print(f"{'path':>12} {'knots':>5} {'nbrs':>4} {'median ms':>9} {'p90 ms':>7} {'p99 ms':>7} "
           f"{'feasible':>8} {'vs SLSQP warm':>13}")

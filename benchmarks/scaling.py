@@ -47,14 +47,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from baseline import counting_events, reference_lines, reference_rates
 
 HERE = Path(__file__).resolve().parent
 
 
 def plan_run(n: int, seconds: float, profile: bool = False) -> dict:
     import manet_sim
-    sys.path.insert(0, str(HERE))
-    from baseline import counting_events
     doc = {"name": f"scaling-{n}", "leader": 1, "algorithm": "adaptive", "seed": 0,
            "robots": {"generate": "crossing-columns", "count": n, "spacing": 1.5},
            "time": {"t_max": seconds}}
@@ -159,8 +158,6 @@ def main() -> None:
             r = plan_run(n, seconds, args.profile_case) if kind == "plan" else route_run(n, seconds)
         print(json.dumps(r))
         return
-    sys.path.insert(0, str(HERE))
-    from baseline import reference_lines, reference_rates
     start_ref = reference_rates()
     plan = [int(x) for x in args.plan.split(",") if x]
     route = [int(x) for x in args.route.split(",") if x]

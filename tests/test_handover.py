@@ -128,7 +128,9 @@ def test_a_robot_whose_relay_stayed_near_it_still_arrives(monkeypatch):
 
     def towards_goal(pb, traj, centre, reach, margin, moves):
         goal = corridor._towards(np.asarray(pb.goal, float) - traj.end_position)
-        return corridor._polygon(pb, centre, reach, margin, moves, goal)[:2]
+        bound, _ = corridor._polygon(pb, centre, reach, margin, moves, goal,
+                                     pb.position - centre[0])
+        return goal, bound
     monkeypatch.setattr(corridor, "_oriented", towards_goal)
     s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]

@@ -509,27 +509,28 @@ def _oriented(pb: Problem, traj: Trajectory, centre: np.ndarray, reach: float, m
     so a robot near the edge of the reach but a few degrees off the goal's
     corner may lie outside the goal's polygon, and then no plan near that
     robot could start (docs/model.md)."""
-    e, bound, holds = _polygon(pb, centre, reach, margin, moves,
-                               _towards(np.asarray(pb.goal, float) - traj.end_position))
+    start = pb.position - centre[0]  # from where the other robot is at t0
+    e = _towards(np.asarray(pb.goal, float) - traj.end_position)
+    bound, holds = _polygon(pb, centre, reach, margin, moves, e, start)
     if not holds:
-        turned, turned_bound, turned_holds = _polygon(pb, centre, reach, margin, moves,
-                                                      _towards(pb.position - centre[0]))
+        turned = _towards(start)
+        turned_bound, turned_holds = _polygon(pb, centre, reach, margin, moves, turned, start)
         if turned_holds:
             return turned, turned_bound
     return e, bound
 
 
 def _polygon(pb: Problem, centre: np.ndarray, reach: float, margin: float, moves: bool,
-             e: np.ndarray) -> tuple[np.ndarray, float, bool]:
-    """The range polygon with normals ``e``: (e, its bound, whether it holds
-    where the robot is now, against where the other robot is at t0)."""
+             e: np.ndarray, start: np.ndarray) -> tuple[float, bool]:
+    """The bound of the range polygon with normals ``e``, and whether it
+    holds ``start``, where the robot is now against where the other robot
+    is at t0."""
     here = None
     if pb.keep_reach and not moves:
         off0 = pb.position[None, :] - centre
         here = float((off0[:, None, 0] * e[None, :, 0] + off0[:, None, 1] * e[None, :, 1]).max())
     bound = _reach_bound(reach, margin, here)
-    start = pb.position - centre[0]
-    return e, bound, float((e[:, 0] * start[0] + e[:, 1] * start[1]).max()) <= bound
+    return bound, float((e[:, 0] * start[0] + e[:, 1] * start[1]).max()) <= bound
 
 
 def solve(pb: Problem) -> Solution:
