@@ -9,6 +9,7 @@ import pytest
 
 import manet_sim
 from manet_sim.world.planning import handover_candidates
+from manet_sim.world.safe_planning import SafeRoundPlanner
 
 
 def _agent(layer, relays, positions, goal=(0.0, 0.0)):
@@ -32,7 +33,8 @@ def test_relays_one_layer_deeper_only_fill_the_places_the_others_leave():
     assert handover_candidates(agent, index_of, 4, deeper={4: False, 5: True}.get) == [2, 1, 4]
 
 
-@pytest.mark.parametrize("count, seed", [(6, 3), (12, 2), (12, 6), (12, 4015)])
+@pytest.mark.parametrize("count, seed", [(6, 3), (12, 2), (12, 6), (12, 4015),
+                                          (16, 4001)])
 def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     # 6 / 3: robot 5's goal is 3.19 m from the leader and only robot 6, one
     # layer deeper and at rest at its goal, can relay it there. 12 / 2: robot
@@ -42,7 +44,11 @@ def test_a_layout_whose_last_robot_used_to_wait_for_ever_finishes(count, seed):
     # near robot 5 instead once robot 6's PLAN says it is stalled, and so can
     # be robot 6's deeper relay. 12 / 4015: robot 8 rests 2.96 m from robot 4,
     # the relay that reaches its goal, just outside the range polygon that
-    # points at that goal (the next test)
+    # points at that goal (the next test). 16 / 4001: robot 2's goal is 3.06 m
+    # from its access robot 5 and within reach only of robot 3, its child at
+    # its goal, whose other neighbour, robot 4, is 3's child at its goal too;
+    # robot 3 now passes robot 2's stalled flag on, so robot 4 stays near
+    # robot 13, robot 3 near robot 4, and robot 2 can take robot 3
     doc = {"name": "handover", "leader": 1, "seed": seed, "algorithm": "adaptive",
            "robot_defaults": {"radius": 0.15}, "time": {"t_max": 40.0},
            "robots": {"generate": "random-swap", "count": count, "spacing": 1.5, "seed": seed}}
@@ -112,7 +118,8 @@ def test_a_robot_held_at_the_edge_of_reach_searches_along_it_for_the_relay_it_ne
 # (robot 11's plan stayed near it) and stayed near robot 9, its parent, not
 # a relay robot 9 could hand over to; robot 9 was still searching at t_max.
 # The range polygon turned towards a robot outside the goal's polygon
-# (corridor._oriented) lets the robots on the way hand over instead
+# (corridor._oriented) lets the robots on the way hand over instead, and so
+# does robot 5 passing robot 9's stalled flag on; without both it stalls
 TURNED_ROUND = {"name": "turned-round", "leader": 1, "seed": 21, "algorithm": "adaptive",
                 "robot_defaults": {"radius": 0.15}, "time": {"t_max": 47.3},
                 "radio": {"jitter": {"model": "exponential", "mean": 0.02}},
@@ -132,5 +139,14 @@ def test_a_robot_whose_relay_stayed_near_it_still_arrives(monkeypatch):
                                      pb.position - centre[0])
         return goal, bound
     monkeypatch.setattr(corridor, "_oriented", towards_goal)
+    # with the goal's polygon alone, robot 5 passing robot 9's stalled flag on
+    # to robot 11 closes the stall as well (the layouts of the test above)
+    s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
+    assert s["collisions"] == 0
+    assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
+
+    def stalled_not_passed_on(self, access):
+        return self._no_progress() and self._gap > self.config.goal_tolerance
+    monkeypatch.setattr(SafeRoundPlanner, "_stalled", stalled_not_passed_on)
     s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]

@@ -351,7 +351,7 @@ class SafeRoundPlanner(TreeView):
         w.decision = decision
         self._own_near = self._near_after(decision, w.committed, w.own_near)
         plan = Plan(agent.id, w.k, decision.trajectory, near=self._own_near,
-                    holds=self._holds(inputs), stalled=self._stalled(), revised=True,
+                    holds=self._holds(inputs), stalled=self._stalled(w.access), revised=True,
                     goal=self._goal)
         self._last_plan = plan
         self._send(plan, max(self.cfg.plan_copies, ANSWER_COPIES))
@@ -457,9 +457,16 @@ class SafeRoundPlanner(TreeView):
         """No nearer the goal for STALLED_ROUNDS rounds."""
         return self.round_k - self._closest[1] >= STALLED_ROUNDS
 
-    def _stalled(self) -> bool:
-        """Not at the goal, and no nearer it for STALLED_ROUNDS rounds."""
-        return self._no_progress() and self._gap > self.config.goal_tolerance
+    def _stalled(self, access: int | None) -> bool:
+        """Not at the goal, and no nearer it for STALLED_ROUNDS rounds; or at
+        the goal below an access robot that says it is stalled. The flag then
+        runs down a chain of arrived robots: each one prefers a relay
+        (``_options``), so the one above it can take it as a deeper relay, and
+        so on up to the stalled robot (docs/safety.md, Liveness)."""
+        at_goal = self._gap <= self.config.goal_tolerance
+        if not at_goal:
+            return self._no_progress()
+        return access is not None and bool(self.stalled_of.get(access))
 
     def _options(self, access: int) -> list[int]:
         """The robots to stay near, in order of preference: the access robot,
@@ -618,7 +625,7 @@ class SafeRoundPlanner(TreeView):
         self._own_near = self._near_after(decision, agent.kinematics.trajectory[me],
                                           self._own_near)
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
-                    holds=self._holds(inputs), stalled=self._stalled(), goal=self._goal)
+                    holds=self._holds(inputs), stalled=self._stalled(access), goal=self._goal)
         self._last_plan = plan
         self._send(plan, self.cfg.plan_copies)
         self._window = window
