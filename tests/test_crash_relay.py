@@ -3,6 +3,8 @@
 what it coasts on before it can run into it, and a decision made without
 it is revised before its commit instant."""
 
+from pathlib import Path
+
 import pytest
 
 import manet_sim
@@ -58,10 +60,17 @@ def test_a_robot_that_crashed_before_its_mid_copy_is_kept_clear_of(algorithm, re
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
 
 
-def test_a_run_without_faults_relays_and_revises_nothing():
+@pytest.mark.parametrize("delay", [None, {"model": "uniform", "low": 0.001, "high": 0.02}])
+def test_a_run_without_faults_relays_and_revises_nothing(delay):
     # a robot is relayed only when its mid copy, or all of a round, did not
-    # come where the model's radio would have carried it
-    s = manet_sim.simulate(manet_sim.load_scenario("scenarios/paper-16-robots.yaml")).summary
+    # come where the model's radio would have carried it, or when a PLAN
+    # says its sender lacked a plan that radio would have carried to it
+    import yaml
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "paper-16-robots.yaml"
+    doc = yaml.safe_load(path.read_text())
+    if delay is not None:
+        doc["radio"]["delay"] = delay
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
     assert s["solver"]["relayed"] == 0
     assert s["solver"]["revised"] == 0
 

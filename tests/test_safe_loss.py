@@ -191,6 +191,8 @@ def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
     # without the answers to beacons (which here get robot 4's plan to robot 3 in time),
     # so that the case arises
     monkeypatch.setattr(sp.SafeRoundPlanner, "on_beacon", lambda self, beacon: None)
+    # nor the plans common neighbours send on for a PLAN that did not hold robot 3
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
     # seed 3: robot 4 has robot 3's beacon in round 4 and no plan of it at all
     # (the layout's own seed gave the case before relayed plans changed the loss draws)
     result = manet_sim.simulate(manet_sim.load_scenario({**BEACON_ONLY, "seed": 3}))
@@ -284,6 +286,9 @@ BURST_MID_COPY = {"name": "burst-mid-copy", "leader": 1, "algorithm": "adaptive"
 
 def test_a_neighbour_whose_mid_copy_was_due_is_not_taken_for_out_of_range(monkeypatch):
     asked = _mid_copy_checks(monkeypatch)
+    # without the plans common neighbours send on (_relay_unheld), which give
+    # robot 1 robot 7's plan in time here, so that the case arises
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
     s = manet_sim.simulate(manet_sim.load_scenario(BURST_MID_COPY)).summary
     # the sign is what told robot 1 that robot 7 was near in round 4
     assert (0, 6, 4, True, False, False) in asked
@@ -337,6 +342,11 @@ def test_a_robot_that_cannot_keep_to_its_braking_lines_breaks_them_least(monkeyp
     from manet_sim.core import safe_round
     s = manet_sim.simulate(manet_sim.load_scenario(SQUEEZED)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    # with the plans common neighbours send on for a PLAN that lacked one
+    # (_relay_unheld) the case no longer arises here; without them it does
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    s = manet_sim.simulate(manet_sim.load_scenario(SQUEEZED)).summary
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
     monkeypatch.setattr(safe_round, "_least_broken", _never)
     s = manet_sim.simulate(manet_sim.load_scenario(SQUEEZED)).summary
     assert s["collision_pairs"] == [[1, 8]]
@@ -344,7 +354,9 @@ def test_a_robot_that_cannot_keep_to_its_braking_lines_breaks_them_least(monkeyp
 
 # found by a random search of lossy teams (layout as drawn, so the case arises):
 # robot 5 lost every message of robot 8 for four rounds while in range and
-# not yet sensed, took it for out of range, and drove into it (-0.271 m)
+# not yet sensed, took it for out of range, and drove into it (-0.271 m).
+# Robot 5's PLANs say it did not hold robot 8's plan; a common neighbour
+# that holds it now sends it on (_relay_unheld)
 LONG_BURST = {
     "name": "long-burst", "leader": 1, "seed": 151, "algorithm": "adaptive",
     "time": {"t_max": 25.0, "sample_step": 0.01},
@@ -369,20 +381,30 @@ LONG_BURST = {
          "goal": [3.7326963181365764, 0.052784331514564464]}]}
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the loss gap of docs/safety.md: robot 5 loses every message of robot 8 for four "
-    "rounds while in range and takes it for out of range"))
-def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_of():
+def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_of(monkeypatch):
+    sent_on = []
+    original = sp.SafeRoundPlanner._send_on
+
+    def send_on(self, j, round_, traj):
+        sent_on.append((self.agent.id, self.team[j].id))
+        return original(self, j, round_, traj)
+
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_send_on", send_on)
     s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    assert any(robot == 8 for _, robot in sent_on)
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
+    assert [5, 8] in s["collision_pairs"]
 
 
 def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
     # robots 2 and 3 swap head-on past the resting leader; every message of robot 2
     # to robot 3 is lost (robot 3's to robot 2 come): a loss the models only draw.
-    # Robot 3 plans as if robot 2 were out of range until its sensors see it, and
-    # their committed trajectories cross; robot 2, which holds both, plans on its
-    # side of lines between the two braking trajectories (safe_round._braking_lines)
+    # Without the leader's relays, robot 3 plans as if robot 2 were out of range
+    # until its sensors see it, and their committed trajectories cross; robot 2,
+    # which holds both, plans on its side of lines between the two braking
+    # trajectories (safe_round._braking_lines)
     import manet_sim.world.radio as radio
     original = radio.Radio.transmit
 
@@ -404,6 +426,14 @@ def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
            "robots": [{"id": 1, "start": [0.0, 1.0], "goal": [0.0, 1.0]},
                       {"id": 2, "start": [-2.0, 0.0], "goal": [2.0, 0.0]},
                       {"id": 3, "start": [2.0, 0.05], "goal": [-2.0, 0.05]}]}
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
+    # the leader holds both plans and sees from robot 3's PLANs that it lacks
+    # robot 2's: it sends robot 2's plans on, and robot 3 keeps its
+    # trajectory while robot 2 is near (it waits for good: the price of a
+    # link that never comes back)
+    assert s["robots"][2]["arrival_s"] is None
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
     s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
     from manet_sim.core import safe_round

@@ -136,6 +136,7 @@ class SafeRoundPlanner(TreeView):
         self.latest: dict[int, int] = {}  # robot -> newest round heard
         self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
         self.stalled_of: dict[int, bool] = {}  # robot -> its newest plan says it is stalled
+        self._relayed_for: set = set()  # (x, y, k): y's plan sent on for x's PLAN of round k
         self.silent: dict[int, float] = {}  # robot -> when a relay last said it fell silent
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
@@ -215,6 +216,7 @@ class SafeRoundPlanner(TreeView):
         if self._window is not None and msg.round == self._window.k - 1:
             self._fresh(j, msg.round)  # an answer to this round's PLAN
         self._answer_if_unheard(msg)
+        self._relay_unheld(j, msg)
         if self._waiting is not None:
             k, j_wait, event = self._waiting
             # the robot waited for, or the access robot now (a SYNC came meanwhile)
@@ -393,6 +395,43 @@ class SafeRoundPlanner(TreeView):
         # its commit instant: that one first, so that it can revise (_fresh)
         self._answer(mid if mid is not None and msg.round == self._last_plan.round ==
                      mid.round + 1 else None)
+
+    def _relay_unheld(self, x: int, msg: Plan) -> None:
+        """Robot x's PLAN of round k says it decided without the round-(k - 1)
+        plan of a robot y whose mid copy it should have had: that plan and
+        x's own put the two in radio range at t_k, when y sent it. So every
+        copy was lost on the link from y to x, and x's decision may cross
+        y's. This robot, which holds y's plan, sends it on at once, once per
+        round and pair: it reaches x on another link, before x's commit
+        instant if x decided early enough, and x revises (``_on_relayed``,
+        ``_revise``; docs/safety.md, Loss). Under the model's radio x holds
+        every such plan, so a run without faults relays none."""
+        k = msg.round
+        own = self.plans.get(x, {}).get(k - 1)
+        if msg.holds is None or own is None:
+            return
+        # it must come before every robot's commit instant of round k: later, a
+        # plan sent on says that its robot fell silent (_on_relayed)
+        if self.env.now + self.delay_bound + self.skew >= \
+                self.agent.clock.sim_time(k * self.time.Tc + self.commit_offset):
+            return
+        t_k = self.agent.clock.sim_time(k * self.time.Tc)
+        u_x = self.team[x].spec.params.max_speed
+        for y in sorted(self.plans):
+            if y == x or self.team[y].id in msg.holds or (x, y, k) in self._relayed_for:
+                continue
+            theirs = self.plans[y].get(k - 1)
+            if theirs is None:
+                continue
+            reach = min(self.team[x].spec.params.comm_range, self.team[y].spec.params.comm_range)
+            slack = (u_x + self.team[y].spec.params.max_speed) * self.skew
+            if float(np.hypot(*(theirs.state(t_k)[0] - own.state(t_k)[0]))) > \
+                    reach - slack - 1e-6:
+                continue
+            self._relayed_for.add((x, y, k))
+            self._send_on(y, k - 1, theirs)
+        for old in [key for key in self._relayed_for if key[2] < k - 1]:
+            self._relayed_for.discard(old)
 
     def _answer(self, committed: Plan | None = None) -> None:
         """Send the newest plan again, ANSWER_COPIES times, at most once per
