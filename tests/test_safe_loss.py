@@ -21,6 +21,13 @@ def lossy(loss=0.3, t_max=8.0):
                                time=dataclasses.replace(base.time, t_max=t_max))
 
 
+def _without_relays_of_common_neighbours(monkeypatch):
+    """Switch off the plans common neighbours send on for a PLAN that lacked
+    one (``_relay_unheld``): the loss draws of the runs before them, in
+    which the cases these tests pin arise."""
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+
+
 def test_a_neighbour_heard_lately_whose_plan_was_lost_blocks_the_round(monkeypatch):
     """Every time a robot lacks a neighbour's previous plan although it
     holds the neighbour's PLAN of this round, or one of its beacons of the
@@ -192,7 +199,7 @@ def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
     # so that the case arises
     monkeypatch.setattr(sp.SafeRoundPlanner, "on_beacon", lambda self, beacon: None)
     # nor the plans common neighbours send on for a PLAN that did not hold robot 3
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    _without_relays_of_common_neighbours(monkeypatch)
     # seed 3: robot 4 has robot 3's beacon in round 4 and no plan of it at all
     # (the layout's own seed gave the case before relayed plans changed the loss draws)
     result = manet_sim.simulate(manet_sim.load_scenario({**BEACON_ONLY, "seed": 3}))
@@ -288,7 +295,7 @@ def test_a_neighbour_whose_mid_copy_was_due_is_not_taken_for_out_of_range(monkey
     asked = _mid_copy_checks(monkeypatch)
     # without the plans common neighbours send on (_relay_unheld), which give
     # robot 1 robot 7's plan in time here, so that the case arises
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    _without_relays_of_common_neighbours(monkeypatch)
     s = manet_sim.simulate(manet_sim.load_scenario(BURST_MID_COPY)).summary
     # the sign is what told robot 1 that robot 7 was near in round 4
     assert (0, 6, 4, True, False, False) in asked
@@ -313,6 +320,7 @@ def test_a_neighbour_heard_only_by_its_sync_is_not_taken_for_out_of_range(monkey
     # from then on their committed trajectories cross, and only the plan that
     # breaks their braking lines least (below) keeps them apart
     from manet_sim.core import safe_round
+    _without_relays_of_common_neighbours(monkeypatch)
     monkeypatch.setattr(sp.SafeRoundPlanner, "on_sync", lambda self, msg: None)
     s = manet_sim.simulate(manet_sim.load_scenario(SYNC_ONLY)).summary
     assert s["collisions"] == 0
@@ -344,7 +352,7 @@ def test_a_robot_that_cannot_keep_to_its_braking_lines_breaks_them_least(monkeyp
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
     # with the plans common neighbours send on for a PLAN that lacked one
     # (_relay_unheld) the case no longer arises here; without them it does
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    _without_relays_of_common_neighbours(monkeypatch)
     s = manet_sim.simulate(manet_sim.load_scenario(SQUEEZED)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
     monkeypatch.setattr(safe_round, "_least_broken", _never)
@@ -385,15 +393,16 @@ def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_
     sent_on = []
     original = sp.SafeRoundPlanner._send_on
 
-    def send_on(self, j, round_, traj):
-        sent_on.append((self.agent.id, self.team[j].id))
-        return original(self, j, round_, traj)
+    def send_on(self, j, round_, traj, copies=1):
+        sent_on.append((self.agent.id, self.team[j].id, copies))
+        return original(self, j, round_, traj, copies)
 
     monkeypatch.setattr(sp.SafeRoundPlanner, "_send_on", send_on)
     s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
-    assert any(robot == 8 for _, robot in sent_on)
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    # robot 8's plan goes to robot 5 twice, copy_gap apart, where both come in time
+    assert (8, sp.RELAY_COPIES) in {(robot, copies) for _, robot, copies in sent_on}
+    _without_relays_of_common_neighbours(monkeypatch)
     s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
     assert [5, 8] in s["collision_pairs"]
 
@@ -433,10 +442,11 @@ def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
     # trajectory while robot 2 is near (it waits for good: the price of a
     # link that never comes back)
     assert s["robots"][2]["arrival_s"] is None
-    monkeypatch.setattr(sp.SafeRoundPlanner, "_relay_unheld", lambda self, x, msg: None)
+    _without_relays_of_common_neighbours(monkeypatch)
     s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
     assert s["collisions"] == 0, (s["collision_pairs"], s["min_distance_m"])
     from manet_sim.core import safe_round
     monkeypatch.setattr(safe_round, "_braking_lines", lambda *args: None)
     s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
     assert s["collision_pairs"] == [[2, 3]]  # keeping the crossing trajectories
+

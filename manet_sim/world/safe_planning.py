@@ -55,6 +55,7 @@ STALL_PROGRESS = 0.01  # m nearer the goal that counts as progress
 SEARCH_AFTER = 3 * STALLED_ROUNDS  # rounds without getting nearer the goal before a search
 RECENT_BEACON = 0.5  # rounds; a beacon heard this recently shows the robot was in range
 ANSWER_COPIES = 2  # times an answer is sent
+RELAY_COPIES = 2  # times a plan a PLAN lacked is sent on, where the copies come in time
 RESEND_GAP = 0.05  # s between two answers to PLANs that did not hold this robot's
 AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
 
@@ -284,12 +285,13 @@ class SafeRoundPlanner(TreeView):
                 continue
             self._send_on(j, latest, traj)
 
-    def _send_on(self, j: int, round_: int, traj: Trajectory) -> None:
-        """Relay robot j's plan of ``round_`` as j's own PLAN (flag ``relayed``)."""
+    def _send_on(self, j: int, round_: int, traj: Trajectory, copies: int = 1) -> None:
+        """Relay robot j's plan of ``round_`` as j's own PLAN (flag ``relayed``),
+        ``copies`` times, copy_gap apart."""
         self.log.relayed += 1
-        self.agent.send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
-                             stalled=self.stalled_of.get(j, False), relayed=True,
-                             goal=self.goal_of.get(j)))
+        self._send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
+                        stalled=self.stalled_of.get(j, False), relayed=True,
+                        goal=self.goal_of.get(j)), copies)
 
     def _relay_unheard(self, k: int, t_start: float, own: Trajectory) -> None:
         """Once every mid copy of round k can have come, send on the plan of
@@ -411,10 +413,13 @@ class SafeRoundPlanner(TreeView):
         if msg.holds is None or own is None:
             return
         # it must come before every robot's commit instant of round k: later, a
-        # plan sent on says that its robot fell silent (_on_relayed)
-        if self.env.now + self.delay_bound + self.skew >= \
-                self.agent.clock.sim_time(k * self.time.Tc + self.commit_offset):
+        # plan sent on says that its robot fell silent (_on_relayed); a second
+        # copy goes too where it can come in time as well
+        room = self.agent.clock.sim_time(k * self.time.Tc + self.commit_offset) - \
+            self.env.now - self.delay_bound - self.skew
+        if room <= 0:
             return
+        copies = RELAY_COPIES if room > (RELAY_COPIES - 1) * self.cfg.copy_gap else 1
         t_k = self.agent.clock.sim_time(k * self.time.Tc)
         u_x = self.team[x].spec.params.max_speed
         for y in sorted(self.plans):
@@ -429,7 +434,7 @@ class SafeRoundPlanner(TreeView):
                     reach - slack - 1e-6:
                 continue
             self._relayed_for.add((x, y, k))
-            self._send_on(y, k - 1, theirs)
+            self._send_on(y, k - 1, theirs, copies)
         for old in [key for key in self._relayed_for if key[2] < k - 1]:
             self._relayed_for.discard(old)
 
