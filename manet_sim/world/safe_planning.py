@@ -32,6 +32,7 @@ S = ``wait_fraction`` Tc) runs in four steps:
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -137,7 +138,11 @@ class SafeRoundPlanner(TreeView):
         self.latest: dict[int, int] = {}  # robot -> newest round heard
         self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
         self.stalled_of: dict[int, bool] = {}  # robot -> its newest plan says it is stalled
-        self._relayed_for: set = set()  # (x, y, k): y's plan sent on for x's PLAN of round k
+        self._relayed_for: set = set()  # (k, x, y): y's plan sent on for x's PLAN of round k
+        self._unheld_seen: set = set()  # (k, x, holds) of the PLANs _relay_unheld has read
+        self._starts: tuple = (None, {})  # (k, id -> (plan, where it is at t_k))
+        self._by_round: dict[int, set] = {}  # round -> robots whose plan of it was held
+        self._unheld_round = -1  # the newest round _relay_unheld has read a PLAN of
         self.silent: dict[int, float] = {}  # robot -> when a relay last said it fell silent
         self.fixed_access: int | None = None
         self.fixed_layer: int | None = None
@@ -229,6 +234,7 @@ class SafeRoundPlanner(TreeView):
         and what its newest plan says."""
         rounds = self.plans.setdefault(j, {})
         rounds[msg.round] = msg.trajectory
+        self._holders(msg.round).add(j)
         if msg.goal is not None:
             self.goal_of[j] = msg.goal
         if len(rounds) > KEEP_ROUNDS:
@@ -410,7 +416,17 @@ class SafeRoundPlanner(TreeView):
         every such plan, so a run without faults relays none."""
         k = msg.round
         own = self.plans.get(x, {}).get(k - 1)
-        if msg.holds is None or own is None:
+        if msg.holds is None or own is None or (k, x, msg.holds) in self._unheld_seen:
+            return  # the copies of a PLAN say the same
+        if k > self._unheld_round:  # forget what is older than the last round
+            self._unheld_round = k
+            for seen in (self._relayed_for, self._unheld_seen):
+                for old in [key for key in seen if key[0] < k - 1]:
+                    seen.discard(old)
+        self._unheld_seen.add((k, x, msg.holds))
+        unheld = self._holders(k - 1) - {self._index_of[r] for r in msg.holds}
+        unheld.discard(x)
+        if not unheld:
             return
         # it must come before every robot's commit instant of round k: later, a
         # plan sent on says that its robot fell silent (_on_relayed); a second
@@ -420,23 +436,41 @@ class SafeRoundPlanner(TreeView):
         if room <= 0:
             return
         copies = RELAY_COPIES if room > (RELAY_COPIES - 1) * self.cfg.copy_gap else 1
-        t_k = self.agent.clock.sim_time(k * self.time.Tc)
         u_x = self.team[x].spec.params.max_speed
-        for y in sorted(self.plans):
-            if y == x or self.team[y].id in msg.holds or (x, y, k) in self._relayed_for:
-                continue
+        at_x = self._at_round_start(own, k)
+        for y in sorted(unheld):
             theirs = self.plans[y].get(k - 1)
-            if theirs is None:
+            if theirs is None or (k, x, y) in self._relayed_for:
                 continue
             reach = min(self.team[x].spec.params.comm_range, self.team[y].spec.params.comm_range)
             slack = (u_x + self.team[y].spec.params.max_speed) * self.skew
-            if float(np.hypot(*(theirs.state(t_k)[0] - own.state(t_k)[0]))) > \
-                    reach - slack - 1e-6:
+            at_y = self._at_round_start(theirs, k)
+            if math.hypot(at_y[0] - at_x[0], at_y[1] - at_x[1]) > reach - slack - 1e-6:
                 continue
-            self._relayed_for.add((x, y, k))
+            self._relayed_for.add((k, x, y))
             self._send_on(y, k - 1, theirs, copies)
-        for old in [key for key in self._relayed_for if key[2] < k - 1]:
-            self._relayed_for.discard(old)
+
+    def _holders(self, round_: int) -> set:
+        """The robots whose plan of ``round_`` this robot has held (the last
+        KEEP_ROUNDS + 1 rounds)."""
+        by_round = self._by_round
+        found = by_round.get(round_)
+        if found is None:
+            found = by_round[round_] = set()
+            for old in [r for r in by_round if r < round_ - KEEP_ROUNDS]:
+                del by_round[old]
+        return found
+
+    def _at_round_start(self, traj: Trajectory, k: int) -> np.ndarray:
+        """Where ``traj`` is at t_k, on this robot's clock: remembered for the
+        round, since every PLAN of the round asks it of the same plans."""
+        if self._starts[0] != k:
+            self._starts = (k, {})
+        hit = self._starts[1].get(id(traj))
+        if hit is None or hit[0] is not traj:
+            hit = self._starts[1][id(traj)] = (
+                traj, traj.state(self.agent.clock.sim_time(k * self.time.Tc))[0])
+        return hit[1]
 
     def _answer(self, committed: Plan | None = None) -> None:
         """Send the newest plan again, ANSWER_COPIES times, at most once per
