@@ -40,6 +40,7 @@ import numpy as np
 import simpy
 
 from ..core.corridor import Problem, moves_after
+from ..core.memo import IdentityMemo
 from ..core.messages import Plan
 from ..core.ordering import Rank, plans_before
 from ..core.separation import canonical
@@ -59,6 +60,8 @@ ANSWER_COPIES = 2  # times an answer is sent
 RELAY_COPIES = 2  # times a plan a PLAN lacked is sent on, where the copies come in time
 RESEND_GAP = 0.05  # s between two answers to PLANs that did not hold this robot's
 AFTER_DELIVERY = 1e-6  # s; decide strictly after the last mid copy can arrive, not at that instant
+
+_AT_ROUND_START = IdentityMemo()  # (plan, t_k) -> where the plan is then (_relay_unheld)
 
 
 def delay_bound(scenario) -> float:
@@ -140,7 +143,6 @@ class SafeRoundPlanner(TreeView):
         self.stalled_of: dict[int, bool] = {}  # robot -> its newest plan says it is stalled
         self._relayed_for: set = set()  # (k, x, y): y's plan sent on for x's PLAN of round k
         self._unheld_seen: set = set()  # (k, x, holds) of the PLANs _relay_unheld has read
-        self._starts: tuple = (None, {})  # (k, id -> (plan, where it is at t_k))
         self._by_round: dict[int, set] = {}  # round -> robots whose plan of it was held
         self._unheld_round = -1  # the newest round _relay_unheld has read a PLAN of
         self.silent: dict[int, float] = {}  # robot -> when a relay last said it fell silent
@@ -462,15 +464,10 @@ class SafeRoundPlanner(TreeView):
         return found
 
     def _at_round_start(self, traj: Trajectory, k: int) -> np.ndarray:
-        """Where ``traj`` is at t_k, on this robot's clock: remembered for the
-        round, since every PLAN of the round asks it of the same plans."""
-        if self._starts[0] != k:
-            self._starts = (k, {})
-        hit = self._starts[1].get(id(traj))
-        if hit is None or hit[0] is not traj:
-            hit = self._starts[1][id(traj)] = (
-                traj, traj.state(self.agent.clock.sim_time(k * self.time.Tc))[0])
-        return hit[1]
+        """Where ``traj`` is at t_k, on this robot's clock: every PLAN of the
+        round asks it of the same plans."""
+        t_k = self.agent.clock.sim_time(k * self.time.Tc)
+        return _AT_ROUND_START.get((traj,), (t_k,), lambda: traj.state(t_k)[0])
 
     def _answer(self, committed: Plan | None = None) -> None:
         """Send the newest plan again, ANSWER_COPIES times, at most once per
