@@ -29,7 +29,10 @@ one seed per layout is a sample, and this table says how often a run
 stalls or collides over more of them. It is left out of the totals too, as
 is the bursty-loss search: random swaps of 5, 7 and 9 robots with layout
 seeds 3000-3099 under bursty loss alone, which measures how often the loss
-gap of docs/safety.md ends in a collision.
+gap of docs/safety.md ends in a collision; and teams of unequal robots
+(``mixed_team``: 3 to 9 robots, each with its own radius, top speed,
+acceleration and radio range, starts and goals anywhere in a square of 2-5
+m) with seeds 1000-1029 under every fault but the brake.
 
 The same layout under `direct` (straight to the goal, collisions ignored)
 runs once per case with no fault: its travel time is the lower bound the
@@ -88,6 +91,7 @@ class Case:
     held_out: bool = False  # not one of the layouts the planner was worked out on
     radio_seed: int | None = None  # the scenario's seed, if not ``seed`` (RADIO_SEEDS)
     loss_search: bool = False  # one of LOSS_SEARCH: bursty loss only
+    mixed: bool = False  # one of MIXED: a team of unequal robots (mixed_team)
 
     @property
     def label(self) -> str:
@@ -100,6 +104,8 @@ class Case:
             return f"{self.family} (held out, radio seeds {RADIO_SEED_RANGE})"
         if self.loss_search:
             return f"{self.family} (held out, bursty-loss search, layout seeds {LOSS_SEARCH_RANGE})"
+        if self.mixed:
+            return f"{self.family} (held out, seeds {MIXED_RANGE})"
         return self.family + (" (held out)" if self.held_out else "")
 
 
@@ -133,6 +139,48 @@ BURSTS = "burst 0.05/0.25"
 LOSS_SEARCH_RANGE = "3000-3099"
 LOSS_SEARCH = [Case("random-swap", n, s, held_out=True, loss_search=True)
                for n in (5, 7, 9) for s in range(3000, 3100)]
+
+
+# teams of unequal robots: every robot its own radius, top speed and
+# acceleration and radio range, starts and goals anywhere in a small square
+# (their own table, not in the totals)
+MIXED_RANGE = "1000-1029"
+
+
+def mixed_team(seed: int) -> list[dict]:
+    """3 to 9 robots with starts and goals drawn in a square of side 2-5 m,
+    0.1 m apart beyond their radii at least, radius 0.08-0.3 m, top speed
+    0.4-1.5 m/s, acceleration 0.4-2 m/s^2 and radio range 2.5-4 m, each
+    drawn uniformly (``random.Random(seed)``)."""
+    import random
+    rnd = random.Random(seed)
+    count, side = rnd.randint(3, 9), rnd.uniform(2.0, 5.0)
+    starts, goals, robots = [], [], []
+
+    def place(taken, r):
+        for _ in range(2000):
+            p = (rnd.uniform(0, side), rnd.uniform(0, side))
+            if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > (r + rq + 0.1) ** 2
+                   for q, rq in taken):
+                return p
+        return None
+    for i in range(count):
+        r = round(rnd.uniform(0.08, 0.3), 3)
+        start, goal = place(starts, r), place(goals, r)
+        if start is None or goal is None:
+            break
+        starts.append((start, r))
+        goals.append((goal, r))
+        robots.append({"id": i + 1, "start": [round(start[0], 3), round(start[1], 3)],
+                       "goal": [round(goal[0], 3), round(goal[1], 3)], "radius": r,
+                       "max_speed": round(rnd.uniform(0.4, 1.5), 2),
+                       "max_accel": round(rnd.uniform(0.4, 2.0), 2),
+                       "comm_range": round(rnd.uniform(2.5, 4.0), 2)})
+    return robots
+
+
+MIXED = [Case("mixed-team", len(mixed_team(s)), s, held_out=True, mixed=True)
+         for s in range(1000, 1030)]
 
 
 def parse_layouts(text: str) -> list[Case]:
@@ -196,6 +244,9 @@ def scenario(case: Case, overrides: dict, *, algorithm: str = "adaptive",
     layout = {"generate": case.family, "count": case.count, "spacing": SPACING}
     if case.family == "random-swap":
         layout["seed"] = case.seed
+    if case.mixed:
+        layout = mixed_team(case.seed)
+        del doc["robot_defaults"]
     seed = case.seed if case.radio_seed is None else case.radio_seed
     doc.update(name=f"safety-{case.family}-{case.count}", seed=seed, algorithm=algorithm,
                robots=layout, time={"t_max": t_max}, planner={"profile": profile})
@@ -313,7 +364,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.quick or c.count <= 8]
     if not args.quick and not args.no_held_out:
-        cases += HELD_OUT + RADIO_SEEDS + LOSS_SEARCH
+        cases += HELD_OUT + RADIO_SEEDS + LOSS_SEARCH + MIXED
     if args.layouts:
         try:
             cases = parse_layouts(args.layouts)
@@ -389,17 +440,24 @@ def paper_16_delays(args) -> list[str]:
 PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", "comm failure %"]
 
 
+def _size(case: Case) -> str:
+    """The size a table row is for: a mixed team's differs from seed to
+    seed, and all of them share a row per fault."""
+    return f"{min(c.count for c in MIXED)}-{max(c.count for c in MIXED)}" if case.mixed \
+        else str(case.count)
+
+
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     families = list(dict.fromkeys(c.section for c in bound))
-    apart = {c.section for c in bound if c.radio_seed is not None or c.loss_search}
+    apart = {c.section for c in bound if c.radio_seed is not None or c.loss_search or c.mixed}
     sections, summary_rows = [], []
     all_recs, held_recs = [], []
     for fam in families:
         rows = []
-        sizes = list(dict.fromkeys(c.count for c in bound if c.section == fam))
+        sizes = list(dict.fromkeys(_size(c) for c in bound if c.section == fam))
         fam_recs, fam_direct, fam_keys = [], [], []
         for n in sizes:
-            group = [c for c in bound if c.section == fam and c.count == n]
+            group = [c for c in bound if c.section == fam and _size(c) == n]
             for fault in dict.fromkeys(k[1] for k in jobs if k[0] in group):
                 keys = [(c, fault) for c in group if (c, fault) in recs]
                 rs = [recs[k] for k in keys]
@@ -435,13 +493,16 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
                   if depth else "")
     command = "python benchmarks/safety.py" + "".join(
         f" {shlex.quote(a)}" for a in (sys.argv[1:] if argv is None else argv))
-    listed = [c.label for c in bound if c.radio_seed is None and not c.loss_search]
+    listed = [c.label for c in bound if c.radio_seed is None and not c.loss_search
+              and not c.mixed]
     if any(c.radio_seed is not None for c in bound):
         listed.append(f"the held-out random-swap/12 layouts again with radio seeds "
                       f"{RADIO_SEED_RANGE}")
     if any(c.loss_search for c in bound):
         listed.append(f"random-swap/5, /7 and /9 with layout seeds {LOSS_SEARCH_RANGE} under "
                       "bursty loss alone")
+    if any(c.mixed for c in bound):
+        listed.append(f"teams of {_size(MIXED[0])} unequal robots with seeds {MIXED_RANGE}")
     ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
            f"{args.workers} workers; cases: {', '.join(listed)}")
     head = COLUMNS

@@ -41,7 +41,7 @@ COURTESY = "courtesy_weight"
 COURTESY_SWEEP = ROOT / "scenarios" / "sweeps" / "courtesy.yaml"
 # The `safe` profile's own tie-breaking rules (docs/safety.md, Liveness): each
 # switched off alone in `safe`.
-SAFE_RULES = ("right_hand", "keep_reach", "lane", "follow_share", "search")
+SAFE_RULES = ("right_hand", "keep_reach", "lane", "follow_share", "search", "detour")
 
 
 def courtesy_on() -> float:

@@ -39,8 +39,8 @@ def test_a_neighbour_heard_lately_whose_plan_was_lost_blocks_the_round(monkeypat
     original_inputs = sp.SafeRoundPlanner._inputs
     original_should = sp.SafeRoundPlanner._should_have_heard
 
-    def inputs(self, k, t_start, t_commit, access, aim):
-        inp = original_inputs(self, k, t_start, t_commit, access, aim)
+    def inputs(self, k, t_start, t_commit, access, aim, detour=False):
+        inp = original_inputs(self, k, t_start, t_commit, access, aim, detour)
         sensed = set(self._sensed(self.agent.index).tolist())
         for nb in inp.neighbours:
             if nb.previous is not None:
@@ -150,11 +150,11 @@ def test_a_robot_plans_against_its_access_robots_plan_whenever_it_comes_in_time(
                             self.env.now)
         return on_plan(self, msg)
 
-    def spy_inputs(self, k, t_start, t_commit, access, aim):
+    def spy_inputs(self, k, t_start, t_commit, access, aim, detour=False):
         if access is not None and self._plans_before_me(access):
             decisions.append((self.agent.index, access, k, self.env.now,
                               t_commit - self.cfg.compute_time))
-        return inputs(self, k, t_start, t_commit, access, aim)
+        return inputs(self, k, t_start, t_commit, access, aim, detour)
 
     monkeypatch.setattr(sp.SafeRoundPlanner, "on_plan", spy_plan)
     monkeypatch.setattr(sp.SafeRoundPlanner, "_inputs", spy_inputs)
@@ -182,8 +182,8 @@ def test_a_neighbour_heard_only_by_its_beacon_is_not_left_out(monkeypatch):
     left_out, beacon_only = [], []
     original = sp.SafeRoundPlanner._inputs
 
-    def inputs(self, k, t_start, t_commit, access, aim):
-        inp = original(self, k, t_start, t_commit, access, aim)
+    def inputs(self, k, t_start, t_commit, access, aim, detour=False):
+        inp = original(self, k, t_start, t_commit, access, aim, detour)
         there = {nb.index for nb in inp.neighbours}
         for rid, info in self.agent.neighbours.items():
             j = self._index_of[rid]
@@ -248,8 +248,8 @@ def _mid_copy_checks(monkeypatch):
     asked = []
     original = sp.SafeRoundPlanner._inputs
 
-    def inputs(self, k, t_start, t_commit, access, aim):
-        inp = original(self, k, t_start, t_commit, access, aim)
+    def inputs(self, k, t_start, t_commit, access, aim, detour=False):
+        inp = original(self, k, t_start, t_commit, access, aim, detour)
         for nb in inp.neighbours:
             older = self.plans.get(nb.index, {}).get(k - 2)
             if older is None:

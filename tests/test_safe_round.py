@@ -591,3 +591,25 @@ def test_a_search_sweeps_each_way_further_each_time_and_turns_by_whole_polygon_s
         old, new = _towards(goal - pivot), _towards(aim - pivot)
         assert np.abs(new @ old.T).max(axis=1) == pytest.approx(np.ones(SIDES), abs=1e-12)
     assert not np.allclose(search_goal(goal, pivot, 1), goal)
+
+
+def wedge_round(detour: bool, start=(-0.6, 0.0)):
+    """Robot 0 bound for (1.5, 0), with two robots at rest at (0, +-0.27) on
+    its way: the gap between their discs (0.24 m) is narrower than it."""
+    start = np.array(start)
+    neighbours = tuple(Neighbour(i + 1, R, 3.0, resting(p, 0.0), resting(p, 0.0), 0, True)
+                       for i, p in enumerate([(0.0, 0.27), (0.0, -0.27)]))
+    return decide(RoundInputs(0, 1, 0.25, resting(start, 0.0), np.array([1.5, 0.0]), R, 1.0,
+                              1.0, neighbours, (), CONFIG, start, 0.0, detour))
+
+
+@pytest.mark.parametrize("start", [(-0.6, 0.0), (-0.31, 0.0)])
+def test_a_detour_backs_out_of_a_gap_too_narrow_and_goes_round(start):
+    straight, detour = wedge_round(False, start), wedge_round(True, start)
+    assert straight.status == detour.status == "ok"
+    # straight on, it presses into the gap; on the detour it backs off and
+    # turns to pass outside one of the two robots
+    assert abs(straight.trajectory.end_position[1]) < 0.1
+    assert straight.trajectory.end_position[0] > start[0] - 0.05
+    end = detour.trajectory.end_position
+    assert abs(end[1]) > 0.3 and end[0] < start[0] - 0.05

@@ -84,3 +84,31 @@ def test_a_circle_swap_arrives_within_one_and_a_half_times_direct_and_needs_its_
     assert safe["collisions"] == 0 and without["collisions"] == 0
     assert all(r["arrival_s"] is not None for r in safe["robots"])
     assert safe["travel_time_s"] <= 1.5 * direct < without["travel_time_s"]
+
+
+# A team of unequal robots (random, from a search of heterogeneous teams):
+# robot 5 (R 0.285 m) makes for a goal behind robots 3 and 4, which arrive
+# first and rest 1.00 m apart, leaving a gap of 0.53 m between their discs:
+# too narrow for it, and its straight way runs into it.
+WEDGE = [
+    {"id": 1, "start": [1.743, 1.978], "goal": [0.619, 0.171], "radius": 0.085,
+     "max_speed": 0.95, "max_accel": 0.68, "comm_range": 2.9},
+    {"id": 2, "start": [0.793, 0.583], "goal": [0.169, 0.887], "radius": 0.224,
+     "max_speed": 0.94, "max_accel": 1.02, "comm_range": 3.63},
+    {"id": 3, "start": [1.118, 1.526], "goal": [1.07, 1.29], "radius": 0.167,
+     "max_speed": 1.18, "max_accel": 1.28, "comm_range": 2.5},
+    {"id": 4, "start": [1.959, 1.076], "goal": [1.648, 0.473], "radius": 0.299,
+     "max_speed": 1.39, "max_accel": 1.69, "comm_range": 3.8},
+    {"id": 5, "start": [0.386, 1.577], "goal": [2.166, 0.943], "radius": 0.285,
+     "max_speed": 1.19, "max_accel": 0.43, "comm_range": 3.07},
+]
+
+
+@pytest.mark.parametrize("detour", [True, False])
+def test_a_robot_whose_way_runs_into_a_gap_too_narrow_for_it_goes_round(detour):
+    doc = {"name": "wedge", "seed": 36, "leader": 1, "algorithm": "adaptive",
+           "time": {"t_max": 40.0}, "robots": WEDGE, "planner": {"detour": detour}}
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    arrived = {r["id"]: r["arrival_s"] is not None for r in s["robots"]}
+    assert s["collisions"] == 0
+    assert arrived == {1: True, 2: True, 3: True, 4: True, 5: detour}

@@ -32,7 +32,9 @@ from typing import Literal
 
 import numpy as np
 
-from .corridor import SIDES, Problem, Solution, furthest, holds_at_rest, solve, solve_each
+from .corridor import (SIDES, Problem, Solution, furthest, holds_at_rest, moves_after, solve,
+                       solve_each)
+from .detour import along, way_round
 from .memo import IdentityMemo
 from .motion import braking_trajectory
 from .separation import canonical, canonical_request, prefetch
@@ -49,6 +51,8 @@ LANE_END = 0.5      # m: within this of the end of its way a robot makes for its
 THRESHOLD = 1e-3  # m beyond R_i + R_j that two committed trajectories must keep for a line
 REST = 2e-3       # m: a committed trajectory that stays this close to the goal rests there
 REST_SHARE = 0.1  # ... or within this share of goal_tolerance, if that is less (_rests)
+DETOUR_GAP = 0.05   # m beyond R_i + R_j that a detour's way keeps from a robot at rest
+DETOUR_AHEAD = 1.0  # m: a detour aims at the point of its way this far on
 
 
 @dataclass(frozen=True)
@@ -106,6 +110,7 @@ class RoundInputs:
     config: SafeConfig | None = None
     start: np.ndarray | None = None  # where the robot set out from (its lane's first point)
     lane: float = 0.0             # m; the lane's offset of earlier rounds (it never shrinks)
+    detour: bool = False          # aim along the way round robots at rest (planner.detour)
 
 
 @dataclass(frozen=True)
@@ -326,9 +331,9 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
 
     The aim is the goal, or a point at most ``carrot`` along the way to it
     (so that the pull towards the goal does not grow with its distance).
-    Two tie-breaking rules (docs/safety.md) keep symmetric meetings from
-    ending in a stand-off; neither touches a constraint, so safety does not
-    depend on them:
+    Tie-breaking rules (docs/safety.md) keep symmetric meetings from ending
+    in a stand-off; none touches a constraint, so safety does not depend on
+    them:
 
     * a robot that a neighbour ranked before it (Algorithm 3) comes within
       ``yield_gap`` of, ahead of it or beside it, aims only a little way
@@ -336,7 +341,10 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
     * a robot with a neighbour ahead on its way pulls to its right, so two
       robots meeting head-on both step aside the same way;
     * a robot with a lane (``_lane``) aims, at the same distance, at the
-      point of its lane ``LANE_AHEAD`` on along its way.
+      point of its lane ``LANE_AHEAD`` on along its way;
+    * a robot on a detour (``inp.detour``, ``_detour``) aims along its way
+      round the robots at rest, at the point ``DETOUR_AHEAD`` on, gives way
+      only to robots that move, and takes neither pull nor lane.
     """
     cfg = inp.config
     where: dict[int, np.ndarray] = {}
@@ -355,15 +363,24 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
     head = gap / dist
     carrot = min(dist, cfg.carrot)
     bias = np.zeros(2)
+    way = _detour(inp, p0, goal, t0) if inp.detour else None
+    if way is not None:
+        point = along(way, DETOUR_AHEAD)
+        head = (point - p0) / float(np.hypot(*(point - p0)))
+        carrot = min(float(np.hypot(*np.diff(way, axis=0).T).sum()), cfg.carrot)
     for nb in inp.neighbours:
         traj = nb.previous
         if traj is None or not nb.before_me:
             continue
+        if way is not None and not moves_after(traj, t0):
+            continue  # the way goes round it: it will not pass
         rel = at_t0(traj) - p0
         d = float(np.hypot(*rel))
         ahead_of_me = float(rel[0] * head[0] + rel[1] * head[1])
         if d - inp.radius - nb.radius < cfg.yield_gap and ahead_of_me > -0.2 * d:
             carrot = min(carrot, 0.2)
+    if way is not None:
+        return p0 + carrot * head, bias  # the way already goes round: no pull, no lane
     if cfg.right_hand > 0:
         for traj in ahead:  # only a neighbour between the robot and its goal is in the way
             rel = at_t0(traj) - p0
@@ -380,6 +397,23 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
             if norm > 1e-9:
                 return p0 + carrot * way / norm, bias
     return p0 + carrot * head, bias
+
+
+def _detour(inp: RoundInputs, p0: np.ndarray, goal: np.ndarray, t0: float) -> np.ndarray | None:
+    """The shortest way from p0 to the goal round the neighbours whose
+    committed trajectories rest from t0 on, each grown by R_i + R_j +
+    ``DETOUR_GAP`` (``core.detour``), or None where the straight way is
+    clear or there is no way round. A robot wedged between robots at rest
+    in a gap too narrow for it then backs out and goes round them; only
+    the aim changes, never a constraint (docs/safety.md, Liveness)."""
+    resting = [nb for nb in inp.neighbours
+               if nb.previous is not None and not moves_after(nb.previous, t0)]
+    if not resting:
+        return None
+    bare = np.array([inp.radius + nb.radius for nb in resting])
+    way = way_round(p0, goal, np.array([nb.previous.end_position for nb in resting]),
+                    bare + DETOUR_GAP, bare)
+    return way if way is not None and len(way) > 2 else None
 
 
 def _lane(inp: RoundInputs, p0: np.ndarray, t0: float) -> float:

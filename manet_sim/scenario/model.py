@@ -264,16 +264,19 @@ PROFILE_DEFAULTS = {
     "paper": {"knots": 4, "progress_weight": 0.0, "lookahead_weight": 0.0,
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
-              "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False},
+              "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False,
+              "detour": False},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
               "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
-              "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False},
+              "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False,
+              "detour": False},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
-             "keep_reach": True, "lane": 1.6, "follow_share": 0.4, "search": True},
+             "keep_reach": True, "lane": 1.6, "follow_share": 0.4, "search": True,
+             "detour": True},
 }
 
 
@@ -343,6 +346,10 @@ class PlannerConfig:
         "at the edge of a resting access robot's reach with its goal beyond it and no relay "
         "in range that reaches the goal, sweeps along that edge, further each time, until "
         "one comes in range (`adaptive`; docs/safety.md)")
+    detour: bool = _profiled(
+        "detour: `safe` only: a robot that has come no nearer its goal for 4 rounds aims "
+        "along the shortest way to its goal round the robots at rest near it, instead of "
+        "straight at it, until it arrives (docs/safety.md)")
     lane: float = _profiled(
         "lane: m; `safe` only: a robot whose straight run to its goal meets those of three "
         "or more neighbours aims along a lane, its start-to-goal line moved up to this far "

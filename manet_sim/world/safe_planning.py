@@ -162,6 +162,7 @@ class SafeRoundPlanner(TreeView):
         self._closest: tuple[float, int] = (np.inf, 0)  # nearest to the goal so far, and when
         self._crashed: dict[int, int] = {}  # robot -> its newest round, when taken for crashed
         self._searching: tuple | None = None  # (access robot, first round) of a search
+        self._detouring = False  # planner.detour: stalled since it last arrived (_detour)
         self._gap = np.inf  # from the goal at this round's commit instant
         self._revised_round: dict[int, int] = {}  # robot -> newest round whose PLAN came revised
         self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
@@ -349,7 +350,7 @@ class SafeRoundPlanner(TreeView):
             return
         if not self._endangered(w):
             return
-        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access, w.aim)
+        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access, w.aim, self._detouring)
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
@@ -532,6 +533,17 @@ class SafeRoundPlanner(TreeView):
         """No nearer the goal for STALLED_ROUNDS rounds."""
         return self.round_k - self._closest[1] >= STALLED_ROUNDS
 
+    def _detour(self) -> bool:
+        """Under ``planner.detour``: has the robot come no nearer its goal
+        for STALLED_ROUNDS rounds since it last arrived? Then its rounds aim
+        along the way round the robots at rest near it
+        (``core.safe_round._detour``) until it arrives."""
+        if not self.cfg.detour or self._gap <= self.config.goal_tolerance:
+            self._detouring = False
+        elif self._no_progress():
+            self._detouring = True
+        return self._detouring
+
     def _stalled(self, access: int | None) -> bool:
         """Not at the goal, and no nearer it for STALLED_ROUNDS rounds; or at
         the goal below an access robot that says it is stalled. The flag then
@@ -678,7 +690,8 @@ class SafeRoundPlanner(TreeView):
         if gap < self._closest[0] - STALL_PROGRESS:
             self._closest = (gap, k)
         self._gap = gap
-        inputs = self._inputs(k, t_start, t_commit, access, self._search(k, access))
+        inputs = self._inputs(k, t_start, t_commit, access, self._search(k, access),
+                              self._detour())
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
@@ -813,7 +826,7 @@ class SafeRoundPlanner(TreeView):
         return self._crashed.get(j) == latest_round
 
     def _inputs(self, k: int, t_start: float, t_commit: float,
-                access: int | None, aim: np.ndarray) -> RoundInputs:
+                access: int | None, aim: np.ndarray, detour: bool = False) -> RoundInputs:
         agent = self.agent
         me = agent.index
         params = agent.spec.params
@@ -880,7 +893,8 @@ class SafeRoundPlanner(TreeView):
         return RoundInputs(me, k, t_commit, own, aim,
                            params.radius, params.max_speed, params.max_accel,
                            tuple(sorted(neighbours, key=lambda nb: nb.index)), tuple(near),
-                           self.config, np.asarray(agent.spec.start, float), self._lane)
+                           self.config, np.asarray(agent.spec.start, float), self._lane,
+                           detour)
 
 
 @dataclass
