@@ -254,6 +254,10 @@ def test_sixteen_robots_adaptive_stays_connected_collision_only_does_not(sixteen
     assert a3["feasible"] and a3["comm_failure_pct"] == 0.0 and a3["collisions"] == 0
     assert a1["comm_failure_pct"] >= 40.0
     assert not a2["feasible"] and a2["travel_time_s"] is None
+    # held by their first access robots, the robots that cannot arrive keep the
+    # links they have (a stalled access robot held by its own range constraint
+    # takes no detour away from its children)
+    assert a2["comm_failure_pct"] == 0.0
 
 
 @pytest.mark.xfail(strict=True, reason="issue 13's target is missed: adaptive takes about 1.2 "

@@ -593,20 +593,24 @@ def test_a_search_sweeps_each_way_further_each_time_and_turns_by_whole_polygon_s
     assert not np.allclose(search_goal(goal, pivot, 1), goal)
 
 
-def wedge_round(detour: bool, start=(-0.6, 0.0)):
+def wedge_round(detour: bool, start=(-0.6, 0.0), crashed: bool = False):
     """Robot 0 bound for (1.5, 0), with two robots at rest at (0, +-0.27) on
-    its way: the gap between their discs (0.24 m) is narrower than it."""
+    its way: the gap between their discs (0.24 m) is narrower than it.
+    ``crashed``: both long silent, taken for crashed on their last plans."""
     start = np.array(start)
-    neighbours = tuple(Neighbour(i + 1, R, 3.0, resting(p, 0.0), resting(p, 0.0), 0, True)
+    neighbours = tuple(Neighbour(i + 1, R, 3.0, None if crashed else resting(p, 0.0),
+                                 resting(p, 0.0), -10 if crashed else 0, True)
                        for i, p in enumerate([(0.0, 0.27), (0.0, -0.27)]))
     return decide(RoundInputs(0, 1, 0.25, resting(start, 0.0), np.array([1.5, 0.0]), R, 1.0,
                               1.0, neighbours, (), CONFIG, start, 0.0, detour))
 
 
-@pytest.mark.parametrize("start", [(-0.6, 0.0), (-0.31, 0.0)])
-def test_a_detour_backs_out_of_a_gap_too_narrow_and_goes_round(start):
-    straight, detour = wedge_round(False, start), wedge_round(True, start)
+@pytest.mark.parametrize("start, crashed", [((-0.6, 0.0), False), ((-0.31, 0.0), False),
+                                            ((-0.6, 0.0), True)])
+def test_a_detour_backs_out_of_a_gap_too_narrow_and_goes_round(start, crashed):
+    straight, detour = wedge_round(False, start, crashed), wedge_round(True, start, crashed)
     assert straight.status == detour.status == "ok"
+    assert len(straight.frozen) == (2 if crashed else 0)
     # straight on, it presses into the gap; on the detour it backs off and
     # turns to pass outside one of the two robots
     assert abs(straight.trajectory.end_position[1]) < 0.1

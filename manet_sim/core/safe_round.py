@@ -401,18 +401,24 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
 
 def _detour(inp: RoundInputs, p0: np.ndarray, goal: np.ndarray, t0: float) -> np.ndarray | None:
     """The shortest way from p0 to the goal round the neighbours whose
-    committed trajectories rest from t0 on, each grown by R_i + R_j +
+    committed trajectories rest from t0 on (or, for one taken for crashed,
+    the last plan it coasts on), each grown by R_i + R_j +
     ``DETOUR_GAP`` (``core.detour``), or None where the straight way is
     clear or there is no way round. A robot wedged between robots at rest
     in a gap too narrow for it then backs out and goes round them; only
     the aim changes, never a constraint (docs/safety.md, Liveness)."""
-    resting = [nb for nb in inp.neighbours
-               if nb.previous is not None and not moves_after(nb.previous, t0)]
+    resting = []
+    for nb in inp.neighbours:
+        traj = nb.previous
+        if traj is None and nb.latest is not None and nb.latest_round is not None and \
+                inp.round - 1 - nb.latest_round >= inp.config.frozen_after:
+            traj = nb.latest  # taken for crashed (decide): it coasts to rest on it
+        if traj is not None and not moves_after(traj, t0):
+            resting.append((nb.radius, traj.end_position))
     if not resting:
         return None
-    bare = np.array([inp.radius + nb.radius for nb in resting])
-    way = way_round(p0, goal, np.array([nb.previous.end_position for nb in resting]),
-                    bare + DETOUR_GAP, bare)
+    bare = np.array([inp.radius + r for r, _ in resting])
+    way = way_round(p0, goal, np.array([at for _, at in resting]), bare + DETOUR_GAP, bare)
     return way if way is not None and len(way) > 2 else None
 
 

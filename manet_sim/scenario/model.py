@@ -347,9 +347,10 @@ class PlannerConfig:
         "in range that reaches the goal, sweeps along that edge, further each time, until "
         "one comes in range (`adaptive`; docs/safety.md)")
     detour: bool = _profiled(
-        "detour: `safe` only: a robot that has come no nearer its goal for 4 rounds aims "
-        "along the shortest way to its goal round the robots at rest near it, instead of "
-        "straight at it, until it arrives (docs/safety.md)")
+        "detour: `safe` only: a robot that has come no nearer its goal for 4 rounds, while "
+        "the robot it stays near reaches that goal, aims along the shortest way to it round "
+        "the robots at rest near it, instead of straight at it, until it arrives "
+        "(docs/safety.md)")
     lane: float = _profiled(
         "lane: m; `safe` only: a robot whose straight run to its goal meets those of three "
         "or more neighbours aims along a lane, its start-to-goal line moved up to this far "

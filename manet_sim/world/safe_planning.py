@@ -350,7 +350,7 @@ class SafeRoundPlanner(TreeView):
             return
         if not self._endangered(w):
             return
-        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access, w.aim, self._detouring)
+        inputs = self._inputs(w.k, w.t_start, w.t_commit, w.access, w.aim, w.detour)
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
@@ -533,16 +533,33 @@ class SafeRoundPlanner(TreeView):
         """No nearer the goal for STALLED_ROUNDS rounds."""
         return self.round_k - self._closest[1] >= STALLED_ROUNDS
 
-    def _detour(self) -> bool:
+    def _detour(self, k: int, access: int | None) -> bool:
         """Under ``planner.detour``: has the robot come no nearer its goal
-        for STALLED_ROUNDS rounds since it last arrived? Then its rounds aim
-        along the way round the robots at rest near it
-        (``core.safe_round._detour``) until it arrives."""
+        for STALLED_ROUNDS rounds since it last arrived, while the robot it
+        stays near (if any) reaches the goal? Then its rounds aim along the
+        way round the robots at rest near it (``core.safe_round._detour``)
+        until it arrives. A robot whose goal lies beyond that robot's reach
+        is held by the range constraint, not by robots in its way: it keeps
+        the straight aim (the handover and ``_search`` rules are for it),
+        and an access robot held so does not wander from its children."""
         if not self.cfg.detour or self._gap <= self.config.goal_tolerance:
             self._detouring = False
         elif self._no_progress():
             self._detouring = True
-        return self._detouring
+        return self._detouring and self._reaches_goal(k, access)
+
+    def _reaches_goal(self, k: int, access: int | None) -> bool:
+        """Is the goal within the reach of ``access`` where its newest plan
+        ends (True without an access robot: nothing holds this one)?"""
+        if access is None:
+            return True
+        traj = self._newest(access, k)
+        if traj is None:
+            return False
+        reach = min(self.agent.spec.params.comm_range,
+                    self.team[access].spec.params.comm_range) - Problem.range_margin_rest
+        goal = np.asarray(self.agent.spec.goal, float)
+        return float(np.hypot(*(goal - traj.end_position))) <= reach + self.config.goal_tolerance
 
     def _stalled(self, access: int | None) -> bool:
         """Not at the goal, and no nearer it for STALLED_ROUNDS rounds; or at
@@ -691,7 +708,7 @@ class SafeRoundPlanner(TreeView):
             self._closest = (gap, k)
         self._gap = gap
         inputs = self._inputs(k, t_start, t_commit, access, self._search(k, access),
-                              self._detour())
+                              self._detour(k, access))
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
@@ -709,7 +726,7 @@ class SafeRoundPlanner(TreeView):
         window = _Window(k, frozenset(nb.index for nb in inputs.neighbours
                                       if nb.previous is not None),
                          t_start, t_commit, access, decision, own, self._own_near, seconds,
-                         inputs.goal)
+                         inputs.goal, inputs.detour)
         self._own_near = self._near_after(decision, agent.kinematics.trajectory[me],
                                           self._own_near)
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
@@ -911,6 +928,7 @@ class _Window:
     own_near: object         # whom it stays near, before this round's decision
     seconds: float           # solve time, revisions included
     aim: np.ndarray          # what the round makes for: the goal, or a search's point
+    detour: bool = False     # the round aimed along a way round robots at rest (_detour)
     revising: bool = False
 
 
