@@ -1,5 +1,5 @@
-"""A way round robots at rest: the first corner of the shortest path from a
-robot to its goal that keeps clear of discs (``planner.detour``).
+"""A way round robots at rest: the shortest path from a robot to its goal
+that keeps clear of discs (``planner.detour``).
 
 A robot whose straight way to its goal runs into robots that have arrived
 and rest can wedge itself between them, where the gap is too narrow for it,
@@ -54,7 +54,7 @@ def way_round(start: np.ndarray, goal: np.ndarray, centres: np.ndarray,
     # centre, and along its tangents; where two hold it from either side
     # (a robot squeezed between two), only a tangent may be clear
     away = start - centres[holds]
-    away /= np.hypot(*away.T)[:, None]
+    away /= np.maximum(np.hypot(*away.T), 1e-12)[:, None]
     tangent = np.stack([-away[:, 1], away[:, 0]], axis=1)
     exits = start + ESCAPE * np.vstack([away, tangent, -tangent])
     live = radii > 0
