@@ -46,3 +46,20 @@ def test_each_kind_of_case_runs_under_its_own_faults():
     assert ran(safety.LOSS_SEARCH[0]) == [safety.BURSTS]
     assert ran(safety.Case("circle-swap", 4), quick=True) == list(safety.QUICK_FAULTS)
     assert {c.count for c in safety.LOSS_SEARCH} == {5, 7, 9} and len(safety.LOSS_SEARCH) == 300
+
+
+def test_a_mixed_team_is_the_same_for_its_seed_with_every_robot_drawn_in_range():
+    team = safety.mixed_team(1003)
+    assert team == safety.mixed_team(1003) and team != safety.mixed_team(1004)
+    assert 3 <= len(team) <= 9
+    for r in team:
+        assert 0.08 <= r["radius"] <= 0.3 and 0.4 <= r["max_speed"] <= 1.5
+        assert 0.4 <= r["max_accel"] <= 2.0 and 2.5 <= r["comm_range"] <= 4.0
+    for key in ("start", "goal"):  # 0.1 m apart beyond the radii
+        for i, a in enumerate(team):
+            for b in team[i + 1:]:
+                gap = ((a[key][0] - b[key][0]) ** 2 + (a[key][1] - b[key][1]) ** 2) ** 0.5
+                assert gap > a["radius"] + b["radius"] + 0.1 - 1e-3  # less the rounding
+    doc = safety.scenario(safety.MIXED[0], {})
+    assert doc["robots"] == safety.mixed_team(safety.MIXED[0].seed)
+    assert "robot_defaults" not in doc  # every robot brings its own radius
