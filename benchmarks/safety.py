@@ -47,7 +47,9 @@ family and the totals, then every run that collided or deadlocked; a
 deadlock line says so when the goals of the robots that did not fail (a
 failed robot relays nothing) are not connected within the radio reach a plan uses
 near a resting robot, where `adaptive` can finish only inside the arrival
-tolerance; a line before the list counts the robots not arrived each way. The exit
+tolerance, and when a failed robot has come to rest on the goal (closer to
+it than the two radii: no plan reaches it); a line before the list counts
+the robots not arrived each way. The exit
 status is 0 whatever was measured (2 for bad options).
 
 ``--quick`` runs N <= 8 and two faults (none, 10 % loss) as a smoke test;
@@ -64,6 +66,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import copy
+import math
 import re
 import shlex
 import sys
@@ -264,12 +267,21 @@ def run(doc: dict) -> dict:
     started = time.perf_counter()
     try:
         sc = manet_sim.load_scenario(doc)
-        s = manet_sim.simulate(sc).summary
+        result = manet_sim.simulate(sc)
+        s = result.summary
     except Exception as exc:  # noqa: BLE001 - reported with the run, the suite goes on
         return {"error": f"{type(exc).__name__}: {exc}", "wall_s": time.perf_counter() - started}
     radius = {r.id: r.params.radius for r in sc.robots}
     pair = s["min_distance_pair"]
     failed = set(s["robots_failed"])
+    stuck = [r["id"] for r in s["robots"] if r["arrival_s"] is None and r["id"] not in failed]
+    # a failed robot that came to rest on a stuck robot's goal: no plan reaches it
+    ids, end = result.trace.ids, result.trace.pos[-1]
+    rests_at = {rid: end[k] for k, rid in enumerate(ids) if rid in failed}
+    goal_of = {r.id: r.goal for r in sc.robots}
+    covered = [rid for rid in stuck if any(
+        math.hypot(goal_of[rid][0] - p[0], goal_of[rid][1] - p[1]) < radius[rid] + radius[f]
+        for f, p in rests_at.items())]
     return {
         "error": None,
         "collisions": s["collisions"],
@@ -282,8 +294,8 @@ def run(doc: dict) -> dict:
         "goals_linked": bool(connected(
             [r.goal for r in sc.robots if r.id not in failed],
             min(r.params.comm_range for r in sc.robots) - Problem.range_margin_rest)),
-        "stuck": [r["id"] for r in s["robots"]
-                  if r["arrival_s"] is None and r["id"] not in failed],
+        "stuck": stuck,
+        "goal_covered": covered,  # of those, robots whose goal a failed robot rests on
         "makespan": s["travel_time_survivors_s"],
         "comm_failure_pct": s["comm_failure_pct"],
         "failures": s["solver"]["failures"],
@@ -528,13 +540,18 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         if r["stuck"]:
             apart = ("" if r["goals_linked"] else
                      f"; {UNLINKED}")
+            if r["goal_covered"]:
+                apart += f"; a failed robot rests on the goal of robots {r['goal_covered']}"
             bad.append(f"DEADLOCK   {where}: robots {r['stuck']} not arrived by t_max "
                        f"{jobs[(c, fault)]['time']['t_max']:g} s{apart}")
-    stalls = [(len(r["stuck"]), r["goals_linked"]) for r in recs.values()
-              if not r["error"] and r["stuck"]]
-    stall_line = (f"Robots not arrived: {sum(n for n, linked in stalls if linked)} in runs "
-                  "whose surviving robots' goals are connected, "
-                  f"{sum(n for n, linked in stalls if not linked)} in runs where they are not "
+    stalls = [(len(r["stuck"]), r["goals_linked"], len(r["goal_covered"]))
+              for r in recs.values() if not r["error"] and r["stuck"]]
+    covered = sum(c for _, linked, c in stalls if linked)
+    stall_line = (f"Robots not arrived: {sum(n for n, linked, _ in stalls if linked)} in runs "
+                  "whose surviving robots' goals are connected"
+                  + (f" ({covered} of them with a failed robot at rest on their goal)"
+                     if covered else "") + ", "
+                  f"{sum(n for n, linked, _ in stalls if not linked)} in runs where they are not "
                   f"({UNLINKED}: no plan brings each of them to its goal in reach of the "
                   "others, so `adaptive` keeps some short of it).")
     print(f"\n{stall_line}")

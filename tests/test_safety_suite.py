@@ -63,3 +63,15 @@ def test_a_mixed_team_is_the_same_for_its_seed_with_every_robot_drawn_in_range()
     doc = safety.scenario(safety.MIXED[0], {})
     assert doc["robots"] == safety.mixed_team(safety.MIXED[0].seed)
     assert "robot_defaults" not in doc  # every robot brings its own radius
+
+
+def test_a_robot_whose_goal_a_failed_robot_rests_on_is_told_apart():
+    doc = {"name": "covered", "leader": 1, "algorithm": "collision-only",
+           "time": {"t_max": 12.0}, "events": [{"t": 0.1, "fail": 2}],
+           "robots": [{"id": 1, "start": [0.0, 0.0], "goal": [2.0, 0.0]},
+                      # slow: it fails before it leaves robot 1's goal
+                      {"id": 2, "start": [2.0, 0.0], "goal": [2.0, 3.0], "max_speed": 0.05},
+                      {"id": 3, "start": [0.0, 1.0], "goal": [1.0, 2.0]}]}
+    rec = safety.run(doc)
+    assert rec["error"] is None and rec["collisions"] == 0
+    assert rec["stuck"] == [1] and rec["goal_covered"] == [1]
