@@ -67,6 +67,7 @@ import argparse
 import concurrent.futures as cf
 import copy
 import math
+import random
 import re
 import shlex
 import sys
@@ -155,7 +156,6 @@ def mixed_team(seed: int) -> list[dict]:
     0.1 m apart beyond their radii at least, radius 0.08-0.3 m, top speed
     0.4-1.5 m/s, acceleration 0.4-2 m/s^2 and radio range 2.5-4 m, each
     drawn uniformly (``random.Random(seed)``)."""
-    import random
     rnd = random.Random(seed)
     count, side = rnd.randint(3, 9), rnd.uniform(2.0, 5.0)
     starts, goals, robots = [], [], []
@@ -184,6 +184,8 @@ def mixed_team(seed: int) -> list[dict]:
 
 MIXED = [Case("mixed-team", len(mixed_team(s)), s, held_out=True, mixed=True)
          for s in range(1000, 1030)]
+# a mixed team's size differs from seed to seed: one table row per fault for all
+MIXED_SIZES = f"{min(c.count for c in MIXED)}-{max(c.count for c in MIXED)}"
 
 
 def parse_layouts(text: str) -> list[Case]:
@@ -453,10 +455,8 @@ PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", 
 
 
 def _size(case: Case) -> str:
-    """The size a table row is for: a mixed team's differs from seed to
-    seed, and all of them share a row per fault."""
-    return f"{min(c.count for c in MIXED)}-{max(c.count for c in MIXED)}" if case.mixed \
-        else str(case.count)
+    """The size a table row is for (MIXED_SIZES for every mixed team)."""
+    return MIXED_SIZES if case.mixed else str(case.count)
 
 
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
@@ -514,7 +514,7 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
         listed.append(f"random-swap/5, /7 and /9 with layout seeds {LOSS_SEARCH_RANGE} under "
                       "bursty loss alone")
     if any(c.mixed for c in bound):
-        listed.append(f"teams of {_size(MIXED[0])} unequal robots with seeds {MIXED_RANGE}")
+        listed.append(f"teams of {MIXED_SIZES} unequal robots with seeds {MIXED_RANGE}")
     ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
            f"{args.workers} workers; cases: {', '.join(listed)}")
     head = COLUMNS

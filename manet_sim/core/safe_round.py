@@ -128,6 +128,11 @@ class RoundDecision:
     lane: float = 0.0             # m; the lane's offset this round (the next round's ``lane``)
 
 
+def _silent(inp: RoundInputs, nb: Neighbour) -> int | None:
+    """Rounds since ``nb``'s newest plan heard, before this one (None if none)."""
+    return inp.round - 1 - nb.latest_round if nb.latest_round is not None else None
+
+
 def _could_meet(own_start: np.ndarray, leash: float, other: Trajectory, t: float,
                 reach: float) -> bool:
     """Can a plan within ``leash`` of ``own_start`` come within ``reach`` of
@@ -179,7 +184,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
             continue
         if not nb.expected:
             continue  # out of radio range: the leash keeps it out of reach (docs/safety.md)
-        silent = (inp.round - 1 - nb.latest_round) if nb.latest_round is not None else None
+        silent = _silent(inp, nb)
         if nb.latest is not None and silent is not None and silent >= cfg.frozen_after:
             clear_of.append((nb, nb.latest, frozen))
             continue
@@ -410,8 +415,9 @@ def _detour(inp: RoundInputs, p0: np.ndarray, goal: np.ndarray, t0: float) -> np
     resting = []
     for nb in inp.neighbours:
         traj = nb.previous
-        if traj is None and nb.latest is not None and nb.latest_round is not None and \
-                inp.round - 1 - nb.latest_round >= inp.config.frozen_after:
+        silent = _silent(inp, nb)
+        if traj is None and nb.latest is not None and silent is not None and \
+                silent >= inp.config.frozen_after:
             traj = nb.latest  # taken for crashed (decide): it coasts to rest on it
         if traj is not None and not moves_after(traj, t0):
             resting.append((nb.radius, traj.end_position))

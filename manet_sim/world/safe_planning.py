@@ -554,12 +554,15 @@ class SafeRoundPlanner(TreeView):
         if access is None:
             return True
         traj = self._newest(access, k)
-        if traj is None:
-            return False
+        return traj is not None and self._within_reach(access, traj.end_position)
+
+    def _within_reach(self, j: int, at: np.ndarray) -> bool:
+        """Would robot j, at ``at``, have this robot's goal within the reach a
+        plan uses near a resting robot (and the arrival tolerance)?"""
         reach = min(self.agent.spec.params.comm_range,
-                    self.team[access].spec.params.comm_range) - Problem.range_margin_rest
+                    self.team[j].spec.params.comm_range) - Problem.range_margin_rest
         goal = np.asarray(self.agent.spec.goal, float)
-        return float(np.hypot(*(goal - traj.end_position))) <= reach + self.config.goal_tolerance
+        return float(np.hypot(*(goal - at))) <= reach + self.config.goal_tolerance
 
     def _stalled(self, access: int | None) -> bool:
         """Not at the goal, and no nearer it for STALLED_ROUNDS rounds; or at
@@ -630,15 +633,12 @@ class SafeRoundPlanner(TreeView):
         if traj is None or moves_after(traj, self.env.now):
             return goal
         pivot = traj.end_position
-        reach = min(self.agent.spec.params.comm_range,
-                    self.team[access].spec.params.comm_range) - Problem.range_margin_rest
-        near_goal = reach + self.config.goal_tolerance
-        if float(np.hypot(*(goal - pivot))) <= near_goal:
+        if self._within_reach(access, pivot):
             return goal  # the reach does not hold it: something else does
         for j in self._relays(access):
             info = self.agent.neighbours.get(self.team[j].id)
             if info is not None and info.position is not None and \
-                    float(np.hypot(*(np.asarray(info.position) - goal))) <= near_goal:
+                    self._within_reach(access, np.asarray(info.position)):
                 return goal  # a relay that reaches the goal: hand over to it
         # a sweep about another access robot starts again from one side
         self._searching = searching if searching and searching[0] == access else (access, k)
