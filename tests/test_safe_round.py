@@ -617,3 +617,76 @@ def test_a_detour_backs_out_of_a_gap_too_narrow_and_goes_round(start, crashed):
     assert straight.trajectory.end_position[0] > start[0] - 0.05
     end = detour.trajectory.end_position
     assert abs(end[1]) > 0.3 and end[0] < start[0] - 0.05
+
+
+def test_a_detour_takes_a_gap_its_margin_closes_when_no_other_way_is_open():
+    from manet_sim.core.safe_round import DETOUR_GAP, _detour
+    # the goal is walled in by robots at rest on a ring round it: every gap
+    # between their discs is closed but one, and that one is wider than the
+    # robot by less than the detour's margin on each side
+    goal, r = np.array([0.0, 0.0]), 0.1
+    wide = 2 * r + 2 * r + 1.2 * DETOUR_GAP  # centres' distance over the one gap
+    half = np.arcsin(wide / 2 / 1.0)
+    angles = half + np.linspace(0.0, 2 * np.pi - 2 * half, 20)  # the rest closer than 2 (2r)
+    assert 2 * np.sin((angles[1] - angles[0]) / 2) < 4 * r
+    ring = [resting((np.cos(a), np.sin(a)), 0.0) for a in angles]
+    neighbours = tuple(Neighbour(i + 1, r, 3.0, t, t, 0, True) for i, t in enumerate(ring))
+    start = np.array([2.0, 1.5])  # off the gap's line: the way bends through it
+    inp = RoundInputs(0, 1, 0.25, resting(start, 0.0), goal, r, 1.0, 1.0, neighbours, (),
+                      CONFIG, start, 0.0, True)
+    way, point = _detour(inp, start, goal, 0.25)
+    assert np.allclose(way[0], start) and np.allclose(way[-1], goal)
+    # through the one gap, which lies on the ring where it meets the x axis
+    crossing = way[np.argmin(np.abs(np.hypot(*way.T) - 1.0))]
+    assert abs(crossing[1]) < wide / 2 and crossing[0] > 0
+    assert np.hypot(*(point - start)) > 0.5
+
+
+def test_a_detour_round_a_robot_beside_it_follows_the_bend_at_speed():
+    # a robot at rest touches this one's side, between it and its goal: the
+    # way bends round it at once. Aiming at the point in sight (not a metre
+    # on, behind the robot at rest) slides the plan round along the
+    # separating line at full stretch instead of a crawl
+    start, at = np.array([0.0, 0.0]), (0.25, 0.18)
+    nb = (Neighbour(1, R, 3.0, resting(at, 0.0), resting(at, 0.0), 0, True),)
+    d = decide(RoundInputs(0, 1, 0.25, resting(start, 0.0), np.array([1.0, 0.6]), R, 1.0, 1.0,
+                           nb, (), CONFIG, start, 0.0, True))
+    end = d.trajectory.end_position
+    assert d.status == "ok" and end[1] < 0  # round the robot at rest on the shorter side
+    assert np.hypot(*end) > 0.5
+
+
+def test_a_robot_walled_in_by_robots_at_rest_says_so_and_the_one_beside_it_makes_way():
+    from manet_sim.core.safe_round import DETOUR_GAP, MAKE_WAY
+    r = R
+    # robot 0 is walled in: a ring of six robots at rest 2 cm from it and
+    # from each other
+    ring = [(0.32 * np.cos(a), 0.32 * np.sin(a))
+            for a in np.linspace(0.0, 2 * np.pi, 6, endpoint=False)]
+    neighbours = tuple(Neighbour(i + 1, r, 3.0, resting(p, 0.0), resting(p, 0.0), 0, True)
+                       for i, p in enumerate(ring))
+    start = np.zeros(2)
+    walled = decide(RoundInputs(0, 1, 0.25, resting(start, 0.0), np.array([3.0, 0.0]), r, 1.0,
+                                1.0, neighbours, (), CONFIG, start, 0.0, True))
+    assert walled.walled and walled.status == "ok"
+    straight = decide(RoundInputs(0, 1, 0.25, resting(start, 0.0), np.array([3.0, 0.0]), r, 1.0,
+                                  1.0, neighbours, (), CONFIG, start, 0.0, False))
+    assert not straight.walled  # only a detour looks for a way
+    # the robot of the ring on its way, at rest at its own goal: it rests,
+    # unless the robot inside says it is walled in; then it steps straight
+    # back from it
+    me = np.array(ring[0])
+    for flag in (False, True):
+        inside = Neighbour(1, r, 3.0, resting(start, 0.0), resting(start, 0.0), 0, True,
+                           walled=flag)
+        others = tuple(Neighbour(i + 2, r, 3.0, resting(p, 0.0), resting(p, 0.0), 0, True)
+                       for i, p in enumerate(ring[1:]))
+        d = decide(RoundInputs(0, 1, 0.25, resting(me, 0.0), me, r, 1.0, 1.0, (inside,) + others,
+                               (), CONFIG, me, 0.0, False))
+        if not flag:
+            assert d.status == "rest"
+            continue
+        assert d.status == "ok"
+        end = d.trajectory.end_position
+        assert end[0] > me[0] + 0.1 and abs(end[1]) < 0.05  # away from robot 1
+        assert np.hypot(*end) <= 2 * r + MAKE_WAY * r + 2 * DETOUR_GAP + 1e-6

@@ -104,6 +104,36 @@ WEDGE = [
 ]
 
 
+# robot 1 drives between robots 5 and 6 towards its goal; robot 3 comes to
+# rest at its own goal behind it, and the three leave it no gap to leave by
+POCKET = [
+    {"id": 1, "start": [2.022, 0.166], "goal": [0.076, 0.941], "radius": 0.256,
+     "max_speed": 1.42, "max_accel": 0.6, "comm_range": 3.31},
+    {"id": 2, "start": [2.098, 1.352], "goal": [1.993, 1.536], "radius": 0.111,
+     "max_speed": 1.35, "max_accel": 0.67, "comm_range": 3.09},
+    {"id": 3, "start": [0.463, 0.183], "goal": [1.42, 1.353], "radius": 0.169,
+     "max_speed": 1.0, "max_accel": 0.51, "comm_range": 3.32},
+    {"id": 4, "start": [1.217, 0.375], "goal": [1.667, 0.178], "radius": 0.269,
+     "max_speed": 1.12, "max_accel": 1.83, "comm_range": 2.51},
+    {"id": 5, "start": [1.524, 1.436], "goal": [0.748, 1.026], "radius": 0.2,
+     "max_speed": 0.6, "max_accel": 1.06, "comm_range": 2.59},
+    {"id": 6, "start": [0.279, 1.275], "goal": [0.785, 1.954], "radius": 0.287,
+     "max_speed": 0.82, "max_accel": 0.84, "comm_range": 3.52},
+    {"id": 7, "start": [0.205, 2.334], "goal": [0.572, 0.315], "radius": 0.234,
+     "max_speed": 0.42, "max_accel": 0.79, "comm_range": 3.9},
+]
+
+
+@pytest.mark.parametrize("detour", [True, False])
+def test_robots_at_rest_that_wall_a_robot_in_make_way_for_it(detour):
+    doc = {"name": "pocket", "seed": 967, "leader": 1, "algorithm": "collision-only",
+           "time": {"t_max": 40.0}, "robots": POCKET, "planner": {"detour": detour}}
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    arrived = {r["id"]: r["arrival_s"] is not None for r in s["robots"]}
+    assert s["collisions"] == 0
+    assert arrived == {1: detour, 2: True, 3: True, 4: True, 5: True, 6: True, 7: True}
+
+
 @pytest.mark.parametrize("detour", [True, False])
 def test_a_robot_whose_way_runs_into_a_gap_too_narrow_for_it_goes_round(detour):
     doc = {"name": "wedge", "seed": 36, "leader": 1, "algorithm": "adaptive",

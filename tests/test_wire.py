@@ -38,7 +38,8 @@ beacons = st.builds(Beacon, robot, i32, st.none() | st.integers(0, 32767),
 syncs = st.builds(Sync, i32, i32, i32, robot, i32, robot)
 plans = st.builds(Plan, robot, i32, trajectories(), st.booleans(), st.none() | robot,
                   st.none() | st.lists(robot, max_size=len(IDS)).map(tuple), st.booleans(),
-                  st.booleans(), st.booleans(), st.none() | st.tuples(finite, finite))
+                  st.booleans(), st.booleans(), st.none() | st.tuples(finite, finite),
+                  st.booleans())
 
 
 def same(a, b) -> bool:
@@ -47,9 +48,9 @@ def same(a, b) -> bool:
     if isinstance(a, Plan):
         ta, tb = a.trajectory, b.trajectory
         return ((a.robot, a.round, a.distress, a.near, a.holds, a.stalled, a.relayed,
-                 a.revised, a.goal) ==
+                 a.revised, a.goal, a.walled) ==
                 (b.robot, b.round, b.distress, b.near, b.holds, b.stalled, b.relayed, b.revised,
-                 b.goal)
+                 b.goal, b.walled)
                 and np.array_equal(ta.breaks, tb.breaks) and np.array_equal(ta.coefs, tb.coefs))
     return a == b
 
@@ -106,8 +107,8 @@ def test_a_plan_too_large_for_one_datagram_is_refused_when_sent():
 
 # 16 says a goal follows the trajectory: set on a PLAN without one, the payload is short
 @pytest.mark.parametrize("flags, refused", [(0, False), (1, False), (2, False), (5, False),
-                                            (8, False), (15, False), (16, True), (32, True),
-                                            (128, True)])
+                                            (8, False), (15, False), (16, True), (32, False),
+                                            (47, False), (64, True), (128, True)])
 def test_a_plan_with_an_undefined_flag_bit_is_refused(flags, refused):
     traj = Trajectory(np.array([0.0, 1.0]), np.zeros((1, 4, 2)))
     good = bytearray(wire.encode(Plan(2, 5, traj), 1, 0.25, INDEX))
@@ -117,8 +118,8 @@ def test_a_plan_with_an_undefined_flag_bit_is_refused(flags, refused):
             wire.decode(bytes(good), IDS)
     else:
         back = wire.decode(bytes(good), IDS)[1]
-        assert (back.distress, back.stalled, back.relayed, back.revised) == (
-            bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8))
+        assert (back.distress, back.stalled, back.relayed, back.revised, back.walled) == (
+            bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8), bool(flags & 32))
 
 
 def test_a_plan_carries_its_goal_and_a_non_finite_goal_is_refused():

@@ -13,11 +13,15 @@ gap. Each is replaced by the regular polygon of ``CORNERS`` corners drawn
 round it; the path runs between the start, the goal and those corners along
 segments that cut no disc (a visibility graph), shortest first (Dijkstra),
 with a few more points from which to leave the discs that hold the start.
-A disc that holds the start (a robot already near the one at rest) or the
-goal is shrunk to the bare disc (the radius sum, no gap), or to leave it
-just outside if that still holds it, so the path may leave it but not cross
-it; a robot squeezed between two robots at rest then finds the way out
-that the gap leaves it.
+A disc that holds the start (a robot already near the one at rest) is
+shrunk to leave the start just outside, so that the path may leave it but
+comes no nearer its centre; one that holds the goal is shrunk to the bare
+disc (the radius sum, no gap), or to leave the goal just outside if that
+still holds it. A robot squeezed between two robots at rest then finds the
+way out that the gap leaves it: ahead only where it has passed the gap's
+narrowest point, and there the separating lines let it on; short of it,
+they hold it as firmly as the discs (a gap a few mm wider than the robot is
+one it does not get through), and the way goes back out.
 """
 
 from __future__ import annotations
@@ -37,28 +41,21 @@ def way_round(start: np.ndarray, goal: np.ndarray, centres: np.ndarray,
     discs (``centres`` (K, 2), ``radii`` (K,)), as its points from start to
     goal (P, 2): just the two when the straight way is clear, else with
     corners of the polygons round the discs between; None when no way
-    exists. A disc that holds the start or the goal is shrunk to
-    ``inner`` (K,; default ``radii``), or less if that still holds it."""
+    exists. A disc that holds the start is shrunk to leave it just
+    outside; one that holds the goal to ``inner`` (K,; default ``radii``),
+    or less if that still holds it."""
     start, goal = np.asarray(start, float), np.asarray(goal, float)
-    centres = np.asarray(centres, float).reshape(-1, 2)
-    radii = np.asarray(radii, float).reshape(-1)
-    inner = radii if inner is None else np.minimum(np.asarray(inner, float).reshape(-1), radii)
     ends = np.array([start, goal])
-    if not len(radii):
+    if not np.size(radii):
         return ends
-    holds = np.hypot(*(start - centres).T) < radii
-    for end in ends:
-        off = np.hypot(*(end - centres).T)
-        radii = np.where(off < radii, np.minimum(inner, off - INSIDE), radii)
+    centres, radii, holds = _discs(start, goal, centres, radii, inner)
     # ways out of the discs that hold the start: straight away from each
     # centre, and along its tangents; where two hold it from either side
     # (a robot squeezed between two), only a tangent may be clear
-    away = start - centres[holds]
+    away = start - holds
     away /= np.maximum(np.hypot(*away.T), 1e-12)[:, None]
     tangent = np.stack([-away[:, 1], away[:, 0]], axis=1)
     exits = start + ESCAPE * np.vstack([away, tangent, -tangent])
-    live = radii > 0
-    centres, radii = centres[live], radii[live]
     if _clear(ends[:1], ends[1:], centres, radii)[0, 0]:
         return ends
     angle = 2 * np.pi * np.arange(CORNERS) / CORNERS
@@ -81,6 +78,42 @@ def way_round(start: np.ndarray, goal: np.ndarray, centres: np.ndarray,
     while way[-1] != 0:
         way.append(before[way[-1]])
     return nodes[way[::-1]]
+
+
+def _discs(start: np.ndarray, goal: np.ndarray, centres, radii, inner):
+    """The discs a way keeps clear of (``way_round``): those that hold the
+    start or the goal shrunk, those shrunk to nothing left out; and the
+    centres of the discs that held the start, (H, 2)."""
+    centres = np.asarray(centres, float).reshape(-1, 2)
+    radii = np.asarray(radii, float).reshape(-1)
+    inner = radii if inner is None else np.minimum(np.asarray(inner, float).reshape(-1), radii)
+    off = np.hypot(*(start - centres).T)
+    holds = off < radii
+    # the way comes no nearer such a disc's centre than the start (module docstring)
+    radii = np.where(holds, off - INSIDE, radii)
+    off = np.hypot(*(goal - centres).T)
+    radii = np.where(off < radii, np.minimum(inner, off - INSIDE), radii)
+    live = radii > 0
+    return centres[live], radii[live], centres[holds]
+
+
+def in_sight(way: np.ndarray, distance: float, centres: np.ndarray, radii: np.ndarray,
+             inner: np.ndarray | None = None, step: float = 0.05) -> np.ndarray:
+    """The point furthest along ``way`` (a ``way_round`` answer, for the
+    same discs), at most ``distance`` on, that the straight line from the
+    way's start reaches without cutting a disc. A robot that aims there
+    follows the way round a bend, where the point ``distance`` on (``along``)
+    may lie behind the disc the bend goes round. The way's first corner is
+    always in sight; the points tried lie ``step`` apart, and at corners."""
+    start = way[0]
+    centres, radii, _ = _discs(start, way[-1], centres, radii, inner)
+    marks = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(way, axis=0).T))])
+    end = min(distance, marks[-1])
+    tries = np.union1d(np.append(np.arange(step, end, step), end), marks[(marks > 0) & (marks < end)])
+    points = np.array([along(way, d) for d in tries])
+    # the first leg is clear by construction: rounding must not lose it
+    seen = _clear(way[:1], points, centres, radii)[0] | (tries <= marks[1])
+    return points[int(np.flatnonzero(seen).max())]
 
 
 def along(way: np.ndarray, distance: float) -> np.ndarray:

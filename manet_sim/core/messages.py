@@ -60,3 +60,6 @@ class Plan:
     # where the sender is going (`safe` with planner.lane: robots whose straight
     # runs would meet keep right, docs/safety.md); None: not said
     goal: tuple[float, float] | None = None
+    # on its detour the sender finds robots at rest wall it in (`safe` with
+    # planner.detour): the robots round it step back (docs/safety.md)
+    walled: bool = False

@@ -34,7 +34,7 @@ import numpy as np
 
 from .corridor import (SIDES, Problem, Solution, furthest, holds_at_rest, moves_after, solve,
                        solve_each)
-from .detour import along, way_round
+from .detour import in_sight, way_round
 from .memo import IdentityMemo
 from .motion import braking_trajectory
 from .separation import canonical, canonical_request, prefetch
@@ -53,6 +53,9 @@ REST = 2e-3       # m: a committed trajectory that stays this close to the goal 
 REST_SHARE = 0.1  # ... or within this share of goal_tolerance, if that is less (_rests)
 DETOUR_GAP = 0.05   # m beyond R_i + R_j that a detour's way keeps from a robot at rest
 DETOUR_AHEAD = 1.0  # m: a detour aims at the point of its way this far on
+WALLED = "walled"   # _detour's answer where the robots at rest leave no way to the goal
+MAKE_WAY = 2.0      # a robot near one walled in steps back until this many of that
+#                     robot's radii (and DETOUR_GAP) lie between their discs (_make_way)
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,7 @@ class Neighbour:
     relayed_silent: bool = False  # expected only because a neighbour of it relayed its plan
     #                               (it fell silent where that neighbour should hear it)
     goal: tuple | None = None     # (x, y) where it is going, if its PLANs say (planner.lane)
+    walled: bool = False          # its PLANs say robots at rest wall it in (planner.detour)
 
 
 @dataclass(frozen=True)
@@ -126,6 +130,7 @@ class RoundDecision:
     slack: float = 0.0
     rows: int = 0
     lane: float = 0.0             # m; the lane's offset this round (the next round's ``lane``)
+    walled: bool = False          # on a detour, no way round the robots at rest was found
 
 
 def _silent(inp: RoundInputs, nb: Neighbour) -> int | None:
@@ -167,9 +172,11 @@ def decide(inp: RoundInputs) -> RoundDecision:
     cfg = inp.config
     t0 = inp.t_commit
     own = inp.committed
-    rests, near = _rests(inp)
-    if rests:
-        return RoundDecision("rest", own, near=near, lane=inp.lane)
+    step = _make_way(inp, t0) if any(nb.walled for nb in inp.neighbours) else None
+    if step is None:
+        rests, near = _rests(inp)
+        if rests:
+            return RoundDecision("rest", own, near=near, lane=inp.lane)
     p0, v0, a0 = own.state(t0)
     lane = _lane(inp, p0, t0)
     families, avoided, frozen, blocked, unseparable = [], [], [], [], []
@@ -223,7 +230,11 @@ def decide(inp: RoundInputs) -> RoundDecision:
                              blocked_by=tuple(blocked), unseparable=tuple(unseparable),
                              lane=lane)
 
-    target, bias = _aim(inp, p0, t0, blocking_ahead, lane)
+    walled = False
+    if step is not None:
+        target, bias = step, np.zeros(2)
+    else:
+        target, bias, walled = _aim(inp, p0, t0, blocking_ahead, lane)
     base = Problem(t0, p0, v0, a0, target, cfg.horizon, cfg.knots, inp.max_speed, inp.max_accel,
                    inp.radius, leash=cfg.leash, lines=tuple(families), margin=cfg.margin,
                    progress=cfg.progress, bias=bias,
@@ -243,7 +254,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
             best = (sol, robot)
     if best is not None:
         return RoundDecision("ok", best[0].trajectory, near=best[1], avoided=tuple(avoided),
-                             frozen=tuple(frozen), solves=solves, rows=rows, lane=lane)
+                             frozen=tuple(frozen), solves=solves, rows=rows, lane=lane,
+                             walled=walled)
     if cfg.relaxed and inp.near:
         robot, traj, reach = inp.near[0]
         sol = solve(_with(base, near=((traj, reach),), soft_near=True))
@@ -252,7 +264,7 @@ def decide(inp: RoundInputs) -> RoundDecision:
         if sol.ok:
             return RoundDecision("relaxed", sol.trajectory, near=robot, avoided=tuple(avoided),
                                  frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows,
-                                 lane=lane)
+                                 lane=lane, walled=walled)
     if braking:
         sol = _least_broken(base, braking)
         solves += 1
@@ -260,9 +272,9 @@ def decide(inp: RoundInputs) -> RoundDecision:
         if sol.ok:
             return RoundDecision("braking", sol.trajectory, avoided=tuple(avoided),
                                  frozen=tuple(frozen), solves=solves, slack=sol.slack, rows=rows,
-                                 lane=lane)
+                                 lane=lane, walled=walled)
     return RoundDecision("kept", own, avoided=tuple(avoided), frozen=tuple(frozen),
-                         solves=solves, rows=rows, lane=lane)
+                         solves=solves, rows=rows, lane=lane, walled=walled)
 
 
 def _least_broken(base: Problem, braking: list[int]) -> Solution:
@@ -331,8 +343,9 @@ def rest_within(goal_tolerance: float) -> float:
 
 
 def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
-         ahead: list[Trajectory], lane: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Where the cost aims, and the right-hand pull.
+         ahead: list[Trajectory], lane: float = 0.0) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Where the cost aims, the right-hand pull, and whether a detour found
+    the robot walled in (``_detour``).
 
     The aim is the goal, or a point at most ``carrot`` along the way to it
     (so that the pull towards the goal does not grow with its distance).
@@ -348,8 +361,9 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
     * a robot with a lane (``_lane``) aims, at the same distance, at the
       point of its lane ``LANE_AHEAD`` on along its way;
     * a robot on a detour (``inp.detour``, ``_detour``) aims along its way
-      round the robots at rest, at the point ``DETOUR_AHEAD`` on, gives way
-      only to robots that move, and takes neither pull nor lane.
+      round the robots at rest, at the point in sight at most
+      ``DETOUR_AHEAD`` on, gives way only to robots that move, and takes
+      neither pull nor lane.
     """
     cfg = inp.config
     where: dict[int, np.ndarray] = {}
@@ -364,13 +378,15 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
     gap = goal - p0
     dist = float(np.hypot(*gap))
     if dist < 1e-9:
-        return goal, np.zeros(2)
+        return goal, np.zeros(2), False
     head = gap / dist
     carrot = min(dist, cfg.carrot)
     bias = np.zeros(2)
-    way = _detour(inp, p0, goal, t0) if inp.detour else None
-    if way is not None:
-        point = along(way, DETOUR_AHEAD)
+    found = _detour(inp, p0, goal, t0) if inp.detour else None
+    walled = found is WALLED
+    way = None
+    if found is not None and not walled:
+        way, point = found
         head = (point - p0) / float(np.hypot(*(point - p0)))
         carrot = min(float(np.hypot(*np.diff(way, axis=0).T).sum()), cfg.carrot)
     for nb in inp.neighbours:
@@ -385,7 +401,7 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
         if d - inp.radius - nb.radius < cfg.yield_gap and ahead_of_me > -0.2 * d:
             carrot = min(carrot, 0.2)
     if way is not None:
-        return p0 + carrot * head, bias  # the way already goes round: no pull, no lane
+        return p0 + carrot * head, bias, False  # the way already goes round: no pull, no lane
     if cfg.right_hand > 0:
         for traj in ahead:  # only a neighbour between the robot and its goal is in the way
             rel = at_t0(traj) - p0
@@ -400,18 +416,24 @@ def _aim(inp: RoundInputs, p0: np.ndarray, t0: float,
             way = point - p0
             norm = float(np.hypot(*way))
             if norm > 1e-9:
-                return p0 + carrot * way / norm, bias
-    return p0 + carrot * head, bias
+                return p0 + carrot * way / norm, bias, walled
+    return p0 + carrot * head, bias, walled
 
 
-def _detour(inp: RoundInputs, p0: np.ndarray, goal: np.ndarray, t0: float) -> np.ndarray | None:
+def _detour(inp: RoundInputs, p0: np.ndarray, goal: np.ndarray,
+            t0: float) -> tuple[np.ndarray, np.ndarray] | str | None:
     """The shortest way from p0 to the goal round the neighbours whose
     committed trajectories rest from t0 on (or, for one taken for crashed,
     the last plan it coasts on), each grown by R_i + R_j +
-    ``DETOUR_GAP`` (``core.detour``), or None where the straight way is
-    clear or there is no way round. A robot wedged between robots at rest
-    in a gap too narrow for it then backs out and goes round them; only
-    the aim changes, never a constraint (docs/safety.md, Liveness)."""
+    ``DETOUR_GAP`` (``core.detour``), and the point to aim at: the one
+    furthest on along it, at most ``DETOUR_AHEAD``, that p0 sees past
+    those robots (``in_sight``), so that the aim does not cut a bend
+    through the robot it goes round. None where the straight way is clear;
+    ``WALLED`` where there is no way round, even past the bare discs (the
+    robots near it then make way, ``_make_way``). A robot wedged between
+    robots at rest in a gap too narrow for it then backs out and goes round
+    them; only the aim changes, never a constraint (docs/safety.md,
+    Liveness)."""
     resting = []
     for nb in inp.neighbours:
         traj = nb.previous
@@ -424,8 +446,44 @@ def _detour(inp: RoundInputs, p0: np.ndarray, goal: np.ndarray, t0: float) -> np
     if not resting:
         return None
     bare = np.array([inp.radius + r for r, _ in resting])
-    way = way_round(p0, goal, np.array([at for _, at in resting]), bare + DETOUR_GAP, bare)
-    return way if way is not None and len(way) > 2 else None
+    centres = np.array([at for _, at in resting])
+    grown = bare + DETOUR_GAP
+    way = way_round(p0, goal, centres, grown, bare)
+    if way is None:  # the gap closes every way: try the bare discs, the lines keep it safe
+        grown = bare
+        way = way_round(p0, goal, centres, grown, bare)
+    if way is None:
+        return WALLED
+    if len(way) <= 2:
+        return None
+    return way, in_sight(way, DETOUR_AHEAD, centres, grown, bare)
+
+
+def _make_way(inp: RoundInputs, t0: float) -> np.ndarray | None:
+    """Where to step to make way for a neighbour walled in (its PLANs say
+    so, ``Neighbour.walled``: on its detour the robots at rest leave it no
+    way to its goal), or None. A robot that is, at t0, within ``MAKE_WAY``
+    of that robot's radii and ``DETOUR_GAP`` beyond R_i + R_j of where that
+    robot is then aims straight away from it to that distance (from the
+    nearest such robot), instead of at its goal, and does not rest; it
+    stays there while the flag lasts. So do the others round it, and the
+    gaps between them open. The walled-in robot's next way goes
+    through one, and once it is out its flag drops and they go back. Only
+    the aim changes, never a constraint (docs/safety.md, Liveness)."""
+    p0 = inp.committed.state(t0)[0]
+    best = None
+    for nb in inp.neighbours:
+        if not nb.walled or nb.previous is None:
+            continue
+        q = nb.previous.state(t0)[0]
+        off = p0 - q
+        d = float(np.hypot(*off))
+        want = inp.radius + nb.radius + MAKE_WAY * nb.radius + DETOUR_GAP
+        if d >= want + DETOUR_GAP or d < 1e-9:  # a robot that has stepped back stays
+            continue
+        if best is None or d < best[0]:
+            best = (d, q + want * off / d)
+    return None if best is None else best[1]
 
 
 def _lane(inp: RoundInputs, p0: np.ndarray, t0: float) -> float:

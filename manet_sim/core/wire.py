@@ -9,7 +9,7 @@ A datagram is a fixed header and a payload, big-endian, packed with
             heard count i16 | heard u16 each
     SYNC    term i32 | update i32 | precedence i32 | leader u16 | layer i32 | sender u16
     PLAN    robot u16 | round i32 | flags u8 (1 distress, 2 stalled, 4 relayed, 8 revised,
-            16 goal) | near i16 | holds count i16 | holds u16 each |
+            16 goal, 32 walled) | near i16 | holds count i16 | holds u16 each |
             segments u16 | breaks f64 (segments + 1) | coefficients f64 (segments x 4 x 2) |
             with flag 16: goal x f64 | y f64
 
@@ -134,7 +134,8 @@ def _payload(message, index_of: dict) -> bytes:
         traj = message.trajectory
         holds = message.holds
         flags = int(message.distress) | 2 * int(message.stalled) | 4 * int(message.relayed) | \
-            8 * int(message.revised) | 16 * int(message.goal is not None)
+            8 * int(message.revised) | 16 * int(message.goal is not None) | \
+            32 * int(message.walled)
         head = _PLAN.pack(index_of[message.robot], message.round, flags,
                           _index(message.near, index_of))
         held = _ids(holds, index_of)
@@ -183,9 +184,9 @@ def _sync(buf: memoryview, ids: tuple) -> Sync:
 
 def _plan(buf: memoryview, ids: tuple) -> Plan:
     robot, round_, flags, near = _PLAN.unpack_from(buf)
-    if flags > 31:
+    if flags > 63:
         raise WireError(f"PLAN flags {flags}: only 1 (distress), 2 (stalled), 4 (relayed), "
-                        "8 (revised) and 16 (goal) are defined")
+                        "8 (revised), 16 (goal) and 32 (walled) are defined")
     holds, at = _read_ids(buf, _PLAN.size, ids)
     (m,) = struct.unpack_from("!H", buf, at)
     at += 2
@@ -201,7 +202,7 @@ def _plan(buf: memoryview, ids: tuple) -> Plan:
         raise WireError("PLAN goal is not finite")
     return Plan(_robot(robot, ids), round_, Trajectory(breaks, coefs), bool(flags & 1),
                 _robot(near, ids), holds, bool(flags & 2), bool(flags & 4), bool(flags & 8),
-                goal)
+                goal, bool(flags & 32))
 
 
 _DECODERS = {1: _beacon, 2: _sync, 3: _plan}

@@ -349,8 +349,8 @@ class PlannerConfig:
     detour: bool = _profiled(
         "detour: `safe` only: a robot that has come no nearer its goal for 4 rounds, while "
         "the robot it stays near reaches that goal, aims along the shortest way to it round "
-        "the robots at rest near it, instead of straight at it, until it arrives "
-        "(docs/safety.md)")
+        "the robots at rest near it, instead of straight at it, until it arrives; where "
+        "they leave it no way, it says so, and the robots near it step back (docs/safety.md)")
     lane: float = _profiled(
         "lane: m; `safe` only: a robot whose straight run to its goal meets those of three "
         "or more neighbours aims along a lane, its start-to-goal line moved up to this far "

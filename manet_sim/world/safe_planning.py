@@ -54,6 +54,7 @@ KEEP_ROUNDS = 3  # rounds of plans kept per neighbour
 STALE_REACH = 0.3  # m less reach towards a moving relay whose plan of this round has not come
 STALLED_ROUNDS = 4  # rounds without getting nearer the goal before deeper relays are tried
 STALL_PROGRESS = 0.01  # m nearer the goal that counts as progress
+WALLED_ROUNDS = 2 * STALLED_ROUNDS  # rounds a robot says it is walled in after its detour found no way
 SEARCH_AFTER = 3 * STALLED_ROUNDS  # rounds without getting nearer the goal before a search
 RECENT_BEACON = 0.5  # rounds; a beacon heard this recently shows the robot was in range
 ANSWER_COPIES = 2  # times an answer is sent
@@ -141,6 +142,7 @@ class SafeRoundPlanner(TreeView):
         self.latest: dict[int, int] = {}  # robot -> newest round heard
         self.near_of: dict[int, object] = {}  # robot -> whom its newest plan stays near
         self.stalled_of: dict[int, bool] = {}  # robot -> its newest plan says it is stalled
+        self.walled_of: dict[int, bool] = {}  # robot -> its newest plan says it is walled in
         self._relayed_for: set = set()  # (k, x, y): y's plan sent on for x's PLAN of round k
         self._unheld_seen: set = set()  # (k, x, holds) of the PLANs _relay_unheld has read
         self._by_round: dict[int, set] = {}  # round -> robots whose plan of it was held
@@ -163,6 +165,7 @@ class SafeRoundPlanner(TreeView):
         self._crashed: dict[int, int] = {}  # robot -> its newest round, when taken for crashed
         self._searching: tuple | None = None  # (access robot, first round) of a search
         self._detouring = False  # planner.detour: stalled since it last arrived (_detour)
+        self._walled_until = -1  # planner.detour: says it is walled in before this round
         self._gap = np.inf  # from the goal at this round's commit instant
         self._revised_round: dict[int, int] = {}  # robot -> newest round whose PLAN came revised
         self._relayed_round: dict[int, int] = {}  # robot -> round of a plan held only as sent on
@@ -245,6 +248,7 @@ class SafeRoundPlanner(TreeView):
         if msg.round >= self.latest.get(j, msg.round):
             self.near_of[j] = msg.near
             self.stalled_of[j] = msg.stalled
+            self.walled_of[j] = msg.walled
             self.latest[j] = msg.round
 
     def _on_relayed(self, j: int, msg: Plan) -> None:
@@ -300,7 +304,7 @@ class SafeRoundPlanner(TreeView):
         self.log.relayed += 1
         self._send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
                         stalled=self.stalled_of.get(j, False), relayed=True,
-                        goal=self.goal_of.get(j)), copies)
+                        goal=self.goal_of.get(j), walled=self.walled_of.get(j, False)), copies)
 
     def _relay_unheard(self, k: int, t_start: float, own: Trajectory) -> None:
         """Once every mid copy of round k can have come, send on the plan of
@@ -354,6 +358,7 @@ class SafeRoundPlanner(TreeView):
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
+        self._note_walled(w.k, decision)
         w.seconds += time.perf_counter() - started
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
@@ -365,7 +370,7 @@ class SafeRoundPlanner(TreeView):
         self._own_near = self._near_after(decision, w.committed, w.own_near)
         plan = Plan(agent.id, w.k, decision.trajectory, near=self._own_near,
                     holds=self._holds(inputs), stalled=self._stalled(w.access), revised=True,
-                    goal=self._goal)
+                    goal=self._goal, walled=self._walled(w.k))
         self._last_plan = plan
         self._send(plan, max(self.cfg.plan_copies, ANSWER_COPIES))
 
@@ -548,6 +553,18 @@ class SafeRoundPlanner(TreeView):
             self._detouring = True
         return self._detouring and self._reaches_goal(k, access)
 
+    def _note_walled(self, k: int, decision: RoundDecision) -> None:
+        """A round whose detour found no way round the robots at rest
+        (``RoundDecision.walled``) has the robot say so for WALLED_ROUNDS
+        rounds on: long enough for the robots round it to step back and for
+        it to get out through a gap they open (``core.safe_round._make_way``)."""
+        if decision.walled:
+            self._walled_until = k + WALLED_ROUNDS
+
+    def _walled(self, k: int) -> bool:
+        """Does this robot's PLAN of round k say it is walled in?"""
+        return k < self._walled_until and self._gap > self.config.goal_tolerance
+
     def _reaches_goal(self, k: int, access: int | None) -> bool:
         """Is the goal within the reach of ``access`` where its newest plan
         ends (True without an access robot: nothing holds this one)?"""
@@ -668,7 +685,7 @@ class SafeRoundPlanner(TreeView):
         mid = Plan(agent.id, k - 1, own, near=self._own_near,  # holds: said with the first copy
                    stalled=last is not None and last.stalled,
                    revised=last is not None and last.round == k - 1 and last.revised,
-                   goal=self._goal)
+                   goal=self._goal, walled=last is not None and last.walled)
         agent.send(mid)  # the mid copy
         self._mid = mid
         if self._last_plan is None or self._last_plan.round < k - 1:
@@ -712,6 +729,7 @@ class SafeRoundPlanner(TreeView):
         started = time.perf_counter()
         decision = decide(inputs)
         self._lane = decision.lane  # never less than it was (_lane)
+        self._note_walled(k, decision)
         seconds = time.perf_counter() - started
         if self.cfg.compute_time > 0:
             yield env.timeout(self.cfg.compute_time)
@@ -730,7 +748,8 @@ class SafeRoundPlanner(TreeView):
         self._own_near = self._near_after(decision, agent.kinematics.trajectory[me],
                                           self._own_near)
         plan = Plan(agent.id, k, decision.trajectory, near=self._own_near,
-                    holds=self._holds(inputs), stalled=self._stalled(access), goal=self._goal)
+                    holds=self._holds(inputs), stalled=self._stalled(access), goal=self._goal,
+                    walled=self._walled(k))
         self._last_plan = plan
         self._send(plan, self.cfg.plan_copies)
         self._window = window
@@ -890,7 +909,8 @@ class SafeRoundPlanner(TreeView):
                 j, other.radius, other.comm_range, previous, latest, latest_round, expected,
                 (p[j].copy(), v[j].copy()) if j in sensed else None,
                 previous is None or self._plans_before_me(j),  # read only with a plan
-                other.max_speed, other.max_accel, relayed_silent, self.goal_of.get(j)))
+                other.max_speed, other.max_accel, relayed_silent, self.goal_of.get(j),
+                self.walled_of.get(j, False)))
         near = []
         relayed_from = agent.router.known_relays()  # a relay deeper than this robot: _relays
         if access is not None:
