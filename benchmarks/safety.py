@@ -66,6 +66,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import copy
+import functools
 import math
 import random
 import re
@@ -95,7 +96,8 @@ class Case:
     held_out: bool = False  # not one of the layouts the planner was worked out on
     radio_seed: int | None = None  # the scenario's seed, if not ``seed`` (RADIO_SEEDS)
     loss_search: bool = False  # one of LOSS_SEARCH: bursty loss only
-    mixed: bool = False  # one of MIXED: a team of unequal robots (mixed_team)
+    mixed: bool = False  # a team of unequal robots (mixed_team), as in MIXED
+    seeds: str = ""  # a mixed team's table: the seed range it was drawn with ("A-B")
 
     @property
     def label(self) -> str:
@@ -109,7 +111,7 @@ class Case:
         if self.loss_search:
             return f"{self.family} (held out, bursty-loss search, layout seeds {LOSS_SEARCH_RANGE})"
         if self.mixed:
-            return f"{self.family} (held out, seeds {MIXED_RANGE})"
+            return f"{self.family} (held out, seeds {self.seeds})"
         return self.family + (" (held out)" if self.held_out else "")
 
 
@@ -145,11 +147,6 @@ LOSS_SEARCH = [Case("random-swap", n, s, held_out=True, loss_search=True)
                for n in (5, 7, 9) for s in range(3000, 3100)]
 
 
-# teams of unequal robots: every robot its own radius, top speed and
-# acceleration and radio range, starts and goals anywhere in a small square
-# (their own table, not in the totals)
-MIXED_RANGE = "1000-1029"
-
 
 def mixed_team(seed: int) -> list[dict]:
     """3 to 9 robots with starts and goals drawn in a square of side 2-5 m,
@@ -182,20 +179,43 @@ def mixed_team(seed: int) -> list[dict]:
     return robots
 
 
-MIXED = [Case("mixed-team", len(mixed_team(s)), s, held_out=True, mixed=True)
-         for s in range(1000, 1030)]
-# a mixed team's size differs from seed to seed: one table row per fault for all
-MIXED_SIZES = f"{min(c.count for c in MIXED)}-{max(c.count for c in MIXED)}"
+def mixed_cases(low: int, high: int) -> list[Case]:
+    """The mixed teams with seeds low to high, one table."""
+    return [Case("mixed-team", len(mixed_team(s)), s, held_out=True, mixed=True,
+                 seeds=f"{low}-{high}") for s in range(low, high + 1)]
+
+
+# teams of unequal robots: every robot its own radius, top speed and
+# acceleration and radio range, starts and goals anywhere in a small square
+# (their own table, not in the totals)
+MIXED = mixed_cases(1000, 1029)
+
+
+@functools.lru_cache(maxsize=None)
+def _mixed_sizes(seeds: str) -> str:
+    """A mixed team's size differs from seed to seed: one table row per fault
+    for all of one seed range ("A-B"), for teams of this many robots."""
+    counts = [c.count for c in mixed_cases(*map(int, seeds.split("-")))]
+    return f"{min(counts)}-{max(counts)}"
 
 
 def parse_layouts(text: str) -> list[Case]:
-    """``--layouts``: "FAMILY/N[/sA[-B]],..." as held-out cases, one per seed."""
+    """``--layouts``: "FAMILY/N[/sA[-B]],..." as held-out cases, one per
+    seed, and "mixed-team/sA-B" for the teams of unequal robots (``mixed_team``)
+    with those seeds."""
     cases = []
     for part in text.split(","):
+        mixed = re.fullmatch(r"mixed-team/s(\d+)-(\d+)", part.strip())
+        if mixed is not None:
+            low, high = int(mixed[1]), int(mixed[2])
+            if high < low:
+                raise ValueError(f"{part.strip()!r}: the seed range ends before it starts")
+            cases += mixed_cases(low, high)
+            continue
         m = re.fullmatch(r"([a-z-]+)/(\d+)(?:/s(\d+)(?:-(\d+))?)?", part.strip())
         if m is None or m[1] not in FAMILIES:
             raise ValueError(f"{part.strip()!r}: expected FAMILY/N[/sA[-B]] with FAMILY one of "
-                             f"{', '.join(sorted(FAMILIES))}")
+                             f"{', '.join(sorted(FAMILIES))}, or mixed-team/sA-B")
         low = int(m[3] or 0)
         high = int(m[4] or low)
         if high < low:
@@ -455,8 +475,8 @@ PAPER16_HEAD = ["replicate", "seed", "feasible", "collisions", "travel time s", 
 
 
 def _size(case: Case) -> str:
-    """The size a table row is for (MIXED_SIZES for every mixed team)."""
-    return MIXED_SIZES if case.mixed else str(case.count)
+    """The size a table row is for (every mixed team of a seed range has one)."""
+    return _mixed_sizes(case.seeds) if case.mixed else str(case.count)
 
 
 def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
@@ -513,8 +533,8 @@ def report(args, cases, bound, jobs, recs, wall, argv, paper16=None) -> int:
     if any(c.loss_search for c in bound):
         listed.append(f"random-swap/5, /7 and /9 with layout seeds {LOSS_SEARCH_RANGE} under "
                       "bursty loss alone")
-    if any(c.mixed for c in bound):
-        listed.append(f"teams of {MIXED_SIZES} unequal robots with seeds {MIXED_RANGE}")
+    for seeds in dict.fromkeys(c.seeds for c in bound if c.mixed):
+        listed.append(f"teams of {_mixed_sizes(seeds)} unequal robots with seeds {seeds}")
     ran = (f"{len(recs)} planner runs and {len(bound)} direct runs, {args.profile} profile, "
            f"{args.workers} workers; cases: {', '.join(listed)}")
     head = COLUMNS

@@ -124,21 +124,22 @@ POCKET = [
 ]
 
 
+def _arrived(name: str, seed: int, algorithm: str, robots: list, detour: bool) -> dict:
+    """Run the team (collision-free, or the test fails) and say who arrived."""
+    doc = {"name": name, "seed": seed, "leader": 1, "algorithm": algorithm,
+           "time": {"t_max": 40.0}, "robots": robots, "planner": {"detour": detour}}
+    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
+    assert s["collisions"] == 0
+    return {r["id"]: r["arrival_s"] is not None for r in s["robots"]}
+
+
 @pytest.mark.parametrize("detour", [True, False])
 def test_robots_at_rest_that_wall_a_robot_in_make_way_for_it(detour):
-    doc = {"name": "pocket", "seed": 967, "leader": 1, "algorithm": "collision-only",
-           "time": {"t_max": 40.0}, "robots": POCKET, "planner": {"detour": detour}}
-    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
-    arrived = {r["id"]: r["arrival_s"] is not None for r in s["robots"]}
-    assert s["collisions"] == 0
+    arrived = _arrived("pocket", 967, "collision-only", POCKET, detour)
     assert arrived == {1: detour, 2: True, 3: True, 4: True, 5: True, 6: True, 7: True}
 
 
 @pytest.mark.parametrize("detour", [True, False])
 def test_a_robot_whose_way_runs_into_a_gap_too_narrow_for_it_goes_round(detour):
-    doc = {"name": "wedge", "seed": 36, "leader": 1, "algorithm": "adaptive",
-           "time": {"t_max": 40.0}, "robots": WEDGE, "planner": {"detour": detour}}
-    s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
-    arrived = {r["id"]: r["arrival_s"] is not None for r in s["robots"]}
-    assert s["collisions"] == 0
+    arrived = _arrived("wedge", 36, "adaptive", WEDGE, detour)
     assert arrived == {1: True, 2: True, 3: True, 4: True, 5: detour}

@@ -17,11 +17,18 @@ def test_layouts_name_held_out_cases_one_per_seed():
         ("grid-flip", 36, 0)]
     assert all(c.held_out for c in cases)
     assert [c.label for c in cases][-2:] == ["random-swap/10/s102", "grid-flip/36"]
+    mixed = safety.parse_layouts("mixed-team/s600-602")
+    assert [(c.seed, c.count) for c in mixed] == [(s, len(safety.mixed_team(s)))
+                                                  for s in (600, 601, 602)]
+    assert all(c.mixed and c.held_out for c in mixed)
+    assert {c.section for c in mixed} == {"mixed-team (held out, seeds 600-602)"}
+    assert safety.MIXED[0].section == "mixed-team (held out, seeds 1000-1029)"
 
 
 @pytest.mark.parametrize("text, says", [
     ("spiral/8", "FAMILY one of"), ("circle-swap", "FAMILY one of"),
-    ("random-swap/6/s9-3", "ends before it starts"), ("head-on/4/x1", "FAMILY one of")])
+    ("random-swap/6/s9-3", "ends before it starts"), ("head-on/4/x1", "FAMILY one of"),
+    ("mixed-team/s9-3", "ends before it starts"), ("mixed-team/4", "or mixed-team/sA-B")])
 def test_bad_layouts_are_refused_with_what_was_expected(text, says):
     with pytest.raises(ValueError, match=says):
         safety.parse_layouts(text)
