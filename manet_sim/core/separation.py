@@ -211,8 +211,8 @@ def _lines_many(requests: list[tuple]) -> list[tuple[Family, Family] | None]:
     not depend on what else is in the batch."""
     grids = [np.array(grid(a, b, start)) for a, b, _, _, start, _, _, _ in requests]
     counts = [len(ts) for ts in grids]
-    la = _locals_many([rq[0] for rq in requests], grids)
-    lb = _locals_many([rq[1] for rq in requests], grids)
+    both = _locals_many([rq[0] for rq in requests] + [rq[1] for rq in requests], grids + grids)
+    la, lb = both[:len(both) // 2], both[len(both) // 2:]
     ts = np.concatenate(grids) if len(grids) > 1 else grids[0]
     last = np.cumsum(counts) - 1  # each request's last point: at rest from then on
     ends = np.append(ts[1:], np.inf)
