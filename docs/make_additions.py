@@ -39,9 +39,12 @@ TUNED = {k: v for k, v in PROFILE_DEFAULTS["tuned"].items() if v != PROFILE_DEFA
 # sweep compares with 0.
 COURTESY = "courtesy_weight"
 COURTESY_SWEEP = ROOT / "scenarios" / "sweeps" / "courtesy.yaml"
-# The `safe` profile's own tie-breaking rules (docs/safety.md, Liveness): each
-# switched off alone in `safe`.
-SAFE_RULES = ("right_hand", "keep_reach", "lane", "follow_share", "search", "detour")
+# The `safe` profile's own rules (docs/safety.md, Liveness and Links under
+# loss): each switched off alone in `safe`.
+SAFE_RULES = ("right_hand", "keep_reach", "lane", "follow_share", "search", "detour",
+              "relax_fade")
+# a key whose off value is not 0: the value that leaves the behaviour out
+OFF = {"relax_fade": 1.0}
 
 
 def courtesy_on() -> float:
@@ -50,9 +53,9 @@ def courtesy_on() -> float:
     return max(run.params.get(f"planner.{COURTESY}", 0.0) for run in sweep.runs)
 
 
-def off(value):
-    """The value that switches an addition off: 0 or false."""
-    return type(value)(0)
+def off(name: str, value):
+    """The value that switches an addition off: 0 or false, or what OFF says."""
+    return OFF.get(name, type(value)(0))
 
 
 def planners() -> dict[str, tuple[str, dict]]:
@@ -60,13 +63,14 @@ def planners() -> dict[str, tuple[str, dict]]:
     tuned = {**PROFILE_DEFAULTS["paper"], **TUNED, COURTESY: 0.0}
     out = {"tuned": ("paper", tuned)}
     for name in TUNED:
-        out[f"without {name}"] = ("paper", {**tuned, name: off(TUNED[name])})
+        out[f"without {name}"] = ("paper", {**tuned, name: off(name, TUNED[name])})
     out[f"with {COURTESY}"] = ("paper", {**tuned, COURTESY: courtesy_on()})
     out["paper"] = ("paper", {**PROFILE_DEFAULTS["paper"], COURTESY: 0.0})
     out["safe"] = ("safe", {**PROFILE_DEFAULTS["safe"], COURTESY: 0.0})
     for name in SAFE_RULES:
-        out[f"safe without {name}"] = ("safe", {**PROFILE_DEFAULTS["safe"], COURTESY: 0.0,
-                                                name: off(PROFILE_DEFAULTS["safe"][name])})
+        safe = PROFILE_DEFAULTS["safe"]
+        out[f"safe without {name}"] = ("safe", {**safe, COURTESY: 0.0,
+                                                name: off(name, safe[name])})
     return out
 
 
@@ -251,8 +255,9 @@ def page(results: dict, labels: list[str]) -> str:
         lines.append("| " + " | ".join(row) + " |")
     lines += ["", "## The `safe` profile's own rules, one at a time, `adaptive`", "",
               *textwrap.wrap(
-                  "Each row switches one of the tie-breaking rules of [safety.md](safety.md) "
-                  "(Liveness) off in the `safe` profile. Travel time in brackets: the "
+                  "Each row switches one of the rules of [safety.md](safety.md) (the "
+                  "tie-breaking rules of Liveness, and `relax_fade` of Links under loss) off in "
+                  "the `safe` profile (`relax_fade` to 1). Travel time in brackets: the "
                   "difference from `safe`.", 90, break_on_hyphens=False), ""]
     lines += header(["planner", "what the rule is for"])
     safe = {name: results[(name, "adaptive", "safe")] for name in SCENARIOS}

@@ -40,12 +40,9 @@ def test_scenario_1_under_bursty_loss_completes_without_collision():
         assert s["collisions"] == 0 and s["feasible"], seed
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "over seeds 0-7 scenario 1 under bursts loses the link 8.5 % of the time: a "
-    "robot blocked by a lost plan keeps its trajectory while its access robot "
-    "moves on out of its range (the file's own seed gave 0 % before crash "
-    "relays changed the loss draws)"))
 def test_scenario_1_under_bursty_loss_keeps_its_links():
+    # a robot out of reach after a lost plan plans its way back: a relaxed
+    # plan's slack shrinks along the horizon (planner.relax_fade)
     failure = [simulate(dataclasses.replace(paper_4(burst=BURSTS), seed=seed)).summary[
         "comm_failure_pct"] for seed in range(8)]
     assert np.mean(failure) < 5.0

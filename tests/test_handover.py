@@ -148,5 +148,8 @@ def test_a_robot_whose_relay_stayed_near_it_still_arrives(monkeypatch):
     def stalled_not_passed_on(self, access):
         return self._no_progress() and self._gap > self.config.goal_tolerance
     monkeypatch.setattr(SafeRoundPlanner, "_stalled", stalled_not_passed_on)
-    s = manet_sim.simulate(manet_sim.load_scenario(TURNED_ROUND)).summary
+    # with the relaxed rounds of the run that found the case (a relaxed plan's
+    # slack the same all along): planner.relax_fade changed the robots' paths
+    s = manet_sim.simulate(manet_sim.load_scenario(
+        {**TURNED_ROUND, "planner": {"relax_fade": 1.0}})).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]

@@ -403,7 +403,10 @@ def test_a_neighbour_whose_every_message_is_lost_for_rounds_is_still_kept_clear_
     # robot 8's plan goes to robot 5 twice, copy_gap apart, where both come in time
     assert (8, sp.RELAY_COPIES) in {(robot, copies) for _, robot, copies in sent_on}
     _without_relays_of_common_neighbours(monkeypatch)
-    s = manet_sim.simulate(manet_sim.load_scenario(LONG_BURST)).summary
+    # with the relaxed rounds of the search that found the case (a relaxed plan's
+    # slack the same all along): planner.relax_fade changed the robots' paths
+    s = manet_sim.simulate(manet_sim.load_scenario(
+        {**LONG_BURST, "planner": {"relax_fade": 1.0}})).summary
     assert [5, 8] in s["collision_pairs"]
 
 

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from manet_sim.core.corridor import Problem, solve
+from manet_sim.core.corridor import SIDES, Problem, solve
 from manet_sim.core.motion import direct_trajectory
 from manet_sim.core.safe_round import Neighbour, RoundInputs, SafeConfig, decide
 from manet_sim.core.separation import canonical
@@ -690,3 +690,29 @@ def test_a_robot_walled_in_by_robots_at_rest_says_so_and_the_one_beside_it_makes
         end = d.trajectory.end_position
         assert end[0] > me[0] + 0.1 and abs(end[1]) < 0.05  # away from robot 1
         assert np.hypot(*end) <= 2 * r + MAKE_WAY * r + 2 * DETOUR_GAP + 1e-6
+
+
+def test_a_relaxed_plan_works_its_way_back_into_reach_by_its_end():
+    # at rest 1.2 m from a resting robot it must stay within 1 m of, its goal
+    # beyond: the plan must stray at its start, and the goal pulls it out
+    near = resting([0.0, 0.0], 0.0)
+
+    def plan(fade):
+        pb = Problem(0.0, np.array([1.2, 0.0]), np.zeros(2), np.zeros(2), np.array([9.0, 0.0]),
+                     2.0, 4, 1.0, 1.0, R, leash=1.1, near=((near, 1.0),), soft_near=True,
+                     soft_fade=fade)
+        sol = solve(pb)
+        assert sol.ok and sol.slack > 0.15
+        t = np.linspace(0.0, 2.0, 201)
+        gap = np.hypot(*sol.trajectory.sample(t)[0].T)
+        assert gap.max() <= 1.2 + 1e-9  # it never strays further than it starts
+        return sol, float(np.hypot(*sol.trajectory.end_position))
+    bound, inner = 1.0 - Problem.range_margin_rest, np.cos(np.pi / SIDES)
+    uniform, uniform_end = plan(1.0)
+    faded, faded_end = plan(0.25)
+    # one slack everywhere: it stays out there, a round later as far out again
+    assert uniform_end > 1.2 - 1e-6
+    # the slack fading to a quarter: it plans its way back, to within a
+    # quarter of the slack of the reach (the polygon's sides cut the disc)
+    assert faded_end <= (bound * inner + 0.25 * faded.slack) / inner + 1e-6
+    assert faded_end < bound + 0.1

@@ -98,6 +98,9 @@ class Problem:
     lines: tuple = ()          # per robot kept clear of, its lines (a separation.Family or Lines)
     near: tuple = ()           # ((Trajectory, reach m), ...): stay within reach of these
     soft_near: bool = False
+    soft_fade: float = 1.0     # relaxed form: the share of the slack the plan's end may use,
+                               # all of it at t0 and less in step along the horizon (1: the
+                               # same everywhere), so that a robot out of reach plans its way back
     margin: float = 1e-3       # m, kept from every separating line
     range_margin: float = 0.1  # m, taken off the radio reach while the robot stayed near moves
     range_margin_rest: float = 0.02  # m, ... and while it rests (docs/model.md)
@@ -389,8 +392,9 @@ def _near_geometry(pb: Problem, st: _Structure, traj: Trajectory) -> tuple:
     alone (``core.memo``: every robot near that robot in a round asks it):
     the pieces' segments and maps, the plan's points from X (the horizon's
     Bernstein points, then the end point once per piece of ``traj`` after
-    it), the centres they are kept near, and how many of them are the end
-    point's."""
+    it), the centres they are kept near, how many of them are the end
+    point's, and each point's time after t0 (a Bernstein point's k/3 of the
+    way along its piece; the end point's the horizon)."""
     t_end = pb.t0 + pb.horizon
     f = st.nfree
     j, d, dt, start = _segments(pb, st.h, traj.breaks)
@@ -407,7 +411,10 @@ def _near_geometry(pb: Problem, st: _Structure, traj: Trajectory) -> tuple:
     tails = 4 * len(tail) + 1
     w_end = np.zeros((tails, f))
     w_end[:, -1] = 1.0
-    return j, bz, np.vstack([w, w_end]), np.vstack([centre, traj.end_position[None]]), tails
+    tau = np.concatenate([((start - pb.t0)[:, None] + dt[:, None] * (np.arange(4) / 3.0)).reshape(-1),
+                          np.full(tails, pb.horizon)])
+    return (j, bz, np.vstack([w, w_end]), np.vstack([centre, traj.end_position[None]]), tails,
+            tau)
 
 
 def holds_at_rest(goal: np.ndarray, slack: float, traj: Trajectory, t0: float, reach: float,
@@ -478,8 +485,8 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
     for traj, reach in near:
         moves = moves_after(traj, pb.t0)
         margin = pb.range_margin if moves else pb.range_margin_rest
-        j, bz, w, centre, tails = _NEAR.get((traj,), (pb.t0, pb.knots, pb.horizon),
-                                            lambda: _near_geometry(pb, st, traj))
+        j, bz, w, centre, tails, tau = _NEAR.get((traj,), (pb.t0, pb.knots, pb.horizon),
+                                                 lambda: _near_geometry(pb, st, traj))
         e, bound = _oriented(pb, traj, centre, reach, margin, moves)
         o = np.einsum("pab,pbd->pad", bz, q0[j]).reshape(-1, 2)
         o = np.vstack([o, np.zeros((tails, 2))])
@@ -496,7 +503,12 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
         ex, ey = e[side, 0], e[side, 1]
         x = np.concatenate([w[point] * ex[:, None], w[point] * ey[:, None]], axis=1)
         rhs = bound - (rel[point, 0] * ex + rel[point, 1] * ey)
-        extra = {rows.edges: np.full(len(x), -1.0)} if soft else None
+        extra = None
+        if soft:  # the slack, in full at t0 and down to soft_fade of it at the horizon
+            share = np.ones(len(x))
+            if pb.soft_fade < 1.0:
+                share = 1.0 - (1.0 - pb.soft_fade) * np.minimum(tau[point] / pb.horizon, 1.0)
+            extra = {rows.edges: -share}
         rows.add(x, rhs, extra, sides=point)
 
 

@@ -66,6 +66,7 @@ class SafeConfig:
     margin: float = 1e-3  # m kept from every line (at least THRESHOLD / 2)
     progress: float = 0.5
     relaxed: bool = True  # a plan that cannot stay in range may stay as close as it can
+    relax_fade: float = 1.0  # share of its slack a relaxed plan's end may stray (1: all)
     right_hand: float = 0.3  # pull to the right when a neighbour blocks the way (0: off)
     frozen_after: int = 4    # rounds of silence before a neighbour counts as crashed
     carrot: float = 3.0      # m; the cost aims at most this far along the way to the goal
@@ -258,7 +259,8 @@ def decide(inp: RoundInputs) -> RoundDecision:
                              walled=walled)
     if cfg.relaxed and inp.near:
         robot, traj, reach = inp.near[0]
-        sol = solve(_with(base, near=((traj, reach),), soft_near=True))
+        sol = solve(_with(base, near=((traj, reach),), soft_near=True,
+                          soft_fade=cfg.relax_fade))
         solves += 1
         rows += sol.rows
         if sol.ok:

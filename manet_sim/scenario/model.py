@@ -265,18 +265,18 @@ PROFILE_DEFAULTS = {
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
               "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False,
-              "detour": False},
+              "detour": False, "relax_fade": 1.0},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
               "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
               "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False,
-              "detour": False},
+              "detour": False, "relax_fade": 1.0},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
              "keep_reach": True, "lane": 1.6, "follow_share": 0.4, "search": True,
-             "detour": True},
+             "detour": True, "relax_fade": 0.25},
 }
 
 
@@ -327,6 +327,11 @@ class PlannerConfig:
     relaxed: bool = _profiled(
         "relaxed: when no plan keeps the robot in range, follow the one that strays least "
         "(a relaxed round) instead of failing")
+    relax_fade: float = _profiled(
+        "relax_fade: `safe` only: in a relaxed round, the share of the straying its plan starts "
+        "with that the plan's end may still have, less in step along the horizon, so that a "
+        "robot out of reach plans its way back (1: the same all along; docs/safety.md)",
+        in_range(0.0, 1.0))
     distress: bool = _profiled(
         "distress: `paper` only: a robot with no feasible plan says so, and robots ranked "
         "before it keep clear of it")

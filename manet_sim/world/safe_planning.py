@@ -129,7 +129,8 @@ class SafeRoundPlanner(TreeView):
         self._sensed = sensed
         self.log = log
         self.config = SafeConfig(horizon=self.time.Tp, knots=self.cfg.knots, leash=leash,
-                                 relaxed=self.cfg.relaxed, right_hand=self.cfg.right_hand,
+                                 relaxed=self.cfg.relaxed, relax_fade=self.cfg.relax_fade,
+                                 right_hand=self.cfg.right_hand,
                                  progress=self.cfg.progress_weight,
                                  frozen_after=self.cfg.frozen_after, round_period=self.time.Tc,
                                  goal_tolerance=scenario.goal_tolerance,
@@ -300,8 +301,8 @@ class SafeRoundPlanner(TreeView):
 
     def _send_on(self, j: int, round_: int, traj: Trajectory, copies: int = 1) -> None:
         """Relay robot j's plan of ``round_`` as j's own PLAN (flag ``relayed``),
-        ``copies`` times, copy_gap apart."""
-        self.log.relayed += 1
+        ``copies`` times, copy_gap apart (each copy counts, as resent ones do)."""
+        self.log.relayed += copies
         self._send(Plan(self.team[j].id, round_, traj, near=self.near_of.get(j),
                         stalled=self.stalled_of.get(j, False), relayed=True,
                         goal=self.goal_of.get(j), walled=self.walled_of.get(j, False)), copies)
