@@ -153,3 +153,30 @@ def test_a_robot_whose_relay_stayed_near_it_still_arrives(monkeypatch):
     s = manet_sim.simulate(manet_sim.load_scenario(
         {**TURNED_ROUND, "planner": {"relax_fade": 1.0}})).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [9]
+
+
+# random-swap/10, layout 205, 20 % loss (held out of the suite): robot 2's goal
+# lies near the edge of its access robot's reach. With a relaxed round's slack
+# fading along the horizon even at the goal, each relaxed round pulled it off
+# the goal towards that robot and the next one back, and it never counted as
+# arrived; an arrived robot keeps the slack the same all along
+EDGE_OF_REACH_UNDER_LOSS = {
+    "name": "edge-under-loss", "leader": 1, "seed": 205, "algorithm": "adaptive",
+    "robot_defaults": {"radius": 0.15}, "time": {"t_max": 47.7}, "radio": {"loss": 0.2},
+    "robots": {"generate": "random-swap", "count": 10, "spacing": 1.5, "seed": 205}}
+
+
+def test_an_arrived_robot_at_the_edge_of_reach_stays_on_its_goal_under_loss(monkeypatch):
+    s = manet_sim.simulate(manet_sim.load_scenario(EDGE_OF_REACH_UNDER_LOSS)).summary
+    assert s["collisions"] == 0
+    assert all(r["arrival_s"] is not None for r in s["robots"]), s["robots"]
+    from manet_sim.core import safe_round
+    original = safe_round._with
+
+    def fade_at_the_goal_too(pb, **changes):
+        if changes.get("soft_near") and changes.get("soft_fade") == 1.0:
+            changes["soft_fade"] = 0.25
+        return original(pb, **changes)
+    monkeypatch.setattr(safe_round, "_with", fade_at_the_goal_too)
+    s = manet_sim.simulate(manet_sim.load_scenario(EDGE_OF_REACH_UNDER_LOSS)).summary
+    assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [2]

@@ -259,8 +259,11 @@ def decide(inp: RoundInputs) -> RoundDecision:
                              walled=walled)
     if cfg.relaxed and inp.near:
         robot, traj, reach = inp.near[0]
+        # an arrived robot keeps to its goal: the fade would pull it off towards
+        # the robot it stays near, round after round (planner.relax_fade)
+        arrived = bool(np.hypot(*(p0 - inp.goal)) <= cfg.goal_tolerance)
         sol = solve(_with(base, near=((traj, reach),), soft_near=True,
-                          soft_fade=cfg.relax_fade))
+                          soft_fade=1.0 if arrived else cfg.relax_fade))
         solves += 1
         rows += sol.rows
         if sol.ok:

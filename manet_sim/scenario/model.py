@@ -330,7 +330,8 @@ class PlannerConfig:
     relax_fade: float = _profiled(
         "relax_fade: `safe` only: in a relaxed round, the share of the straying its plan starts "
         "with that the plan's end may still have, less in step along the horizon, so that a "
-        "robot out of reach plans its way back (1: the same all along; docs/safety.md)",
+        "robot out of reach plans its way back; not for a robot at its goal (1: the same all "
+        "along; docs/safety.md)",
         in_range(0.0, 1.0))
     distress: bool = _profiled(
         "distress: `paper` only: a robot with no feasible plan says so, and robots ranked "
