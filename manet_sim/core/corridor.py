@@ -411,8 +411,8 @@ def _near_geometry(pb: Problem, st: _Structure, traj: Trajectory) -> tuple:
     tails = 4 * len(tail) + 1
     w_end = np.zeros((tails, f))
     w_end[:, -1] = 1.0
-    tau = np.concatenate([((start - pb.t0)[:, None] + dt[:, None] * (np.arange(4) / 3.0)).reshape(-1),
-                          np.full(tails, pb.horizon)])
+    along = (start - pb.t0)[:, None] + dt[:, None] * (np.arange(4) / 3.0)
+    tau = np.concatenate([along.reshape(-1), np.full(tails, pb.horizon)])
     return (j, bz, np.vstack([w, w_end]), np.vstack([centre, traj.end_position[None]]), tails,
             tau)
 
