@@ -67,8 +67,8 @@ def planners() -> dict[str, tuple[str, dict]]:
     out[f"with {COURTESY}"] = ("paper", {**tuned, COURTESY: courtesy_on()})
     out["paper"] = ("paper", {**PROFILE_DEFAULTS["paper"], COURTESY: 0.0})
     out["safe"] = ("safe", {**PROFILE_DEFAULTS["safe"], COURTESY: 0.0})
+    safe = PROFILE_DEFAULTS["safe"]
     for name in SAFE_RULES:
-        safe = PROFILE_DEFAULTS["safe"]
         out[f"safe without {name}"] = ("safe", {**safe, COURTESY: 0.0,
                                                 name: off(name, safe[name])})
     return out

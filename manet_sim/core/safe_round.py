@@ -236,11 +236,11 @@ def decide(inp: RoundInputs) -> RoundDecision:
         target, bias = step, np.zeros(2)
     else:
         target, bias, walled = _aim(inp, p0, t0, blocking_ahead, lane)
+    arrived = bool(np.hypot(*(p0 - inp.goal)) <= cfg.goal_tolerance)
     base = Problem(t0, p0, v0, a0, target, cfg.horizon, cfg.knots, inp.max_speed, inp.max_accel,
                    inp.radius, leash=cfg.leash, lines=tuple(families), margin=cfg.margin,
                    progress=cfg.progress, bias=bias,
-                   keep_reach=cfg.keep_reach and bool(np.hypot(*(p0 - inp.goal))
-                                                      <= cfg.goal_tolerance))
+                   keep_reach=cfg.keep_reach and arrived)
     options = [(robot, ((traj, reach),)) for robot, traj, reach in inp.near] or [(None, ())]
     best: tuple[Solution, int | None] | None = None
     # an option whose range rows do not bind is the best there is: the rest go unsolved
@@ -261,7 +261,6 @@ def decide(inp: RoundInputs) -> RoundDecision:
         robot, traj, reach = inp.near[0]
         # an arrived robot keeps to its goal: the fade would pull it off towards
         # the robot it stays near, round after round (planner.relax_fade)
-        arrived = bool(np.hypot(*(p0 - inp.goal)) <= cfg.goal_tolerance)
         sol = solve(_with(base, near=((traj, reach),), soft_near=True,
                           soft_fade=1.0 if arrived else cfg.relax_fade))
         solves += 1
