@@ -42,7 +42,7 @@ COURTESY_SWEEP = ROOT / "scenarios" / "sweeps" / "courtesy.yaml"
 # The `safe` profile's own rules (docs/safety.md, Liveness and Links under
 # loss): each switched off alone in `safe`.
 SAFE_RULES = ("right_hand", "keep_reach", "lane", "follow_share", "search", "detour",
-              "relax_fade")
+              "relax_fade", "last_access_unlinked")
 # a key whose off value is not 0: the value that leaves the behaviour out
 OFF = {"relax_fade": 1.0}
 
@@ -256,7 +256,8 @@ def page(results: dict, labels: list[str]) -> str:
     lines += ["", "## The `safe` profile's own rules, one at a time, `adaptive`", "",
               *textwrap.wrap(
                   "Each row switches one of the rules of [safety.md](safety.md) (the "
-                  "tie-breaking rules of Liveness, and `relax_fade` of Links under loss) off in "
+                  "tie-breaking rules of Liveness, and `relax_fade` and `last_access_unlinked` of "
+                  "Links under loss) off in "
                   "the `safe` profile (`relax_fade` to 1). Travel time in brackets: the "
                   "difference from `safe`.", 90, break_on_hyphens=False), ""]
     lines += header(["planner", "what the rule is for"])

@@ -178,5 +178,8 @@ def test_an_arrived_robot_at_the_edge_of_reach_stays_on_its_goal_under_loss(monk
             changes["soft_fade"] = 0.25
         return original(pb, **changes)
     monkeypatch.setattr(safe_round, "_with", fade_at_the_goal_too)
-    s = manet_sim.simulate(manet_sim.load_scenario(EDGE_OF_REACH_UNDER_LOSS)).summary
+    # as in the run that found the case: planner.last_access_unlinked changed
+    # the robots' paths under loss
+    s = manet_sim.simulate(manet_sim.load_scenario(
+        {**EDGE_OF_REACH_UNDER_LOSS, "planner": {"last_access_unlinked": False}})).summary
     assert [r["id"] for r in s["robots"] if r["arrival_s"] is None] == [2]

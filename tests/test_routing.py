@@ -224,6 +224,56 @@ def test_access_graph_is_loop_free_and_chains_consistent_at_every_instant(doc):
         assert np.hypot(*gap) <= rng + 1e-9
 
 
+def stay_near(r: Router):
+    """The robot a router's planner stays near: its access robot while
+    connected, else its last access robot (``planner.last_access``, and
+    with ``last_access_unlinked`` whatever that robot's own state)."""
+    if r.is_leader:
+        return None
+    return r.access if r.connected else r.last_access
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(2, 8), seed=st.integers(0, 10_000), loss=st.sampled_from([0.1, 0.3, 0.6]))
+def test_robots_that_stay_near_their_last_access_robot_never_form_a_ring(n, seed, loss):
+    # A lost SYNC leaves whole subtrees disconnected at once; each of their
+    # robots then stays near its last access robot, disconnected or not
+    # (world/planning._last_access). A ring of such robots would hold one
+    # another for good: the pointers must form a forest at every instant,
+    # under loss, random delays, moving links and leader successions.
+    rng = np.random.default_rng(seed)
+    order = tuple(range(n))
+    routers = [Router(i, order, leader=0, Ts=1.0) for i in order]
+    for r in routers[1:]:
+        r.start(0.0)
+    pending = []  # (arrival, sequence, receiver, message)
+    seq = 0
+    links = rng.random((n, n)) < 0.6
+    for t in np.arange(0.0, 40.0, 0.05):
+        t = float(t)
+        if rng.random() < 0.05:  # the links change now and then
+            links = rng.random((n, n)) < 0.6
+        out = []
+        if abs(t - round(t)) < 1e-9:
+            for r in routers:
+                out += [(r.me, m) for m in r.leader_tick(int(round(t)), t)]
+        for r in routers:
+            out += [(r.me, m) for m in r.on_deadline(t)]
+        due = sorted(p for p in pending if p[0] <= t)
+        pending = [p for p in pending if p[0] > t]
+        for _, _, dst, msg in due:
+            out += [(dst, m) for m in routers[dst].on_sync(msg, t)]
+        for src, msg in out:
+            for dst in range(n):
+                if dst != src and (links[src, dst] or links[dst, src]) and rng.random() >= loss:
+                    seq += 1
+                    pending.append((t + float(rng.uniform(0.001, 0.3)), seq, dst, msg))
+        near = nx.DiGraph()
+        near.add_nodes_from(order)
+        near.add_edges_from((r.me, stay_near(r)) for r in routers if stay_near(r) is not None)
+        assert nx.is_directed_acyclic_graph(near), (t, list(near.edges))
+
+
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(n=st.integers(2, 12), seed=st.integers(0, 10_000))
 def test_static_connected_team_with_equal_delays_has_bfs_layers(n, seed):

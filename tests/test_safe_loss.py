@@ -453,3 +453,24 @@ def test_a_one_way_dead_link_does_not_make_a_collision(monkeypatch):
     s = manet_sim.simulate(manet_sim.load_scenario(doc)).summary
     assert s["collision_pairs"] == [[2, 3]]  # keeping the crossing trajectories
 
+
+
+def test_a_subtree_cut_off_by_a_lost_sync_keeps_together():
+    # One lost SYNC leaves every robot below it disconnected at once. Each
+    # keeps staying near its last access robot although that robot is
+    # disconnected too (planner.last_access_unlinked); without the rule the
+    # whole column above the lost link planned with no range rows for a
+    # round, and the links broke apart for good.
+    def failure(seed, unlinked):
+        scenario = lossy(loss=0.1, t_max=40.0)
+        scenario = dataclasses.replace(
+            scenario, seed=seed,
+            planner=dataclasses.replace(scenario.planner, last_access_unlinked=unlinked))
+        s = manet_sim.simulate(scenario).summary
+        assert s["collisions"] == 0
+        return s["comm_failure_pct"]
+
+    seeds = (22, 27, 28)
+    assert manet_sim.load_scenario(PAPER_16).planner.last_access_unlinked  # the safe default
+    assert np.mean([failure(s, True) for s in seeds]) < 5.0
+    assert np.mean([failure(s, False) for s in seeds]) > 10.0

@@ -265,18 +265,18 @@ PROFILE_DEFAULTS = {
               "terminal_weight": 0.0, "handover": 0, "free_start": False, "sidestep": False,
               "relaxed": False, "distress": False, "last_access": False, "right_hand": 0.0,
               "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False,
-              "detour": False, "relax_fade": 1.0},
+              "detour": False, "relax_fade": 1.0, "last_access_unlinked": False},
     # the paper's planner with every addition of the earlier default on
     "tuned": {"knots": 4, "progress_weight": 0.5, "lookahead_weight": 100.0,
               "terminal_weight": 0.01, "handover": 2, "free_start": True, "sidestep": True,
               "relaxed": True, "distress": True, "last_access": True, "right_hand": 0.0,
               "keep_reach": False, "lane": 0.0, "follow_share": 0.0, "search": False,
-              "detour": False, "relax_fade": 1.0},
+              "detour": False, "relax_fade": 1.0, "last_access_unlinked": False},
     "safe": {"knots": 8, "progress_weight": 0.5, "lookahead_weight": 0.0,
              "terminal_weight": 0.0, "handover": 2, "free_start": False, "sidestep": False,
              "relaxed": True, "distress": False, "last_access": True, "right_hand": 0.3,
              "keep_reach": True, "lane": 1.6, "follow_share": 0.4, "search": True,
-             "detour": True, "relax_fade": 0.25},
+             "detour": True, "relax_fade": 0.25, "last_access_unlinked": True},
 }
 
 
@@ -339,6 +339,11 @@ class PlannerConfig:
     last_access: bool = _profiled(
         "last_access: after missed updates, keep staying near the last access robot while it "
         "still beacons from a layer (`safe`: or its PLANs still come)")
+    last_access_unlinked: bool = _profiled(
+        "last_access_unlinked: with last_access, also while the last access robot has lost "
+        "its own link (it beacons from no layer): one lost SYNC cuts off the whole subtree "
+        "below it at once, which then keeps together until the next update instead of "
+        "drifting apart (docs/safety.md)")
     right_hand: float = _profiled(
         "right_hand: `safe` only: pull to the right, at this weight, when a neighbour blocks "
         "the way (the tie-breaking rule of docs/safety.md)", non_negative)

@@ -111,14 +111,18 @@ class TreeView:
 
     def _last_access(self) -> int | None:
         """After missed updates (loss), the last access robot while it still
-        beacons from a layer (``planner.last_access``): keep staying in its
-        range rather than plan with no range constraint and drift off. The
-        routing itself still counts this robot disconnected until an update
-        arrives."""
+        beacons from a layer (``planner.last_access``), or from none
+        (``planner.last_access_unlinked``: it missed the same update): keep
+        staying in its range rather than plan with no range constraint and
+        drift off. The routing itself still counts this robot disconnected
+        until an update arrives. The last access robots of one update form
+        its tree, and a robot's parent holds an update at least as new as
+        its own, so these robots never stay near each other in a ring."""
         r = self.agent.router
         if self.cfg.last_access and r.last_access is not None and not r.is_leader:
             info = self.agent.neighbours.get(r.last_access)
-            if (info is not None and info.layer is not None and info.layer < r.n
+            if (info is not None and info.layer is not None
+                    and (info.layer < r.n or self.cfg.last_access_unlinked)
                     and self.env.now - self._last_heard(r.last_access, info)
                     <= 2 * self.time.beacon_period):
                 return self._index_of[r.last_access]
