@@ -3,7 +3,7 @@
     python docs/make_faults.py [--workers 2] [--resume] [--only faults-4]
 
 Runs the sweeps scenarios/sweeps/faults-4.yaml (scenario 1, 3 seeds) and
-faults-16.yaml (the 16-robot scenario, 1 seed), both under `adaptive` with
+faults-16.yaml (the 16-robot scenario, 5 seeds), both under `adaptive` with
 uniform 1–20 ms delays, into runs/faults/NAME (emptied first unless
 --resume), and replaces the table between the fault-table markers of
 docs/faults.md (not with --only: a partial table would replace the whole).

@@ -2,7 +2,7 @@
 # turns the results into the fault table of docs/faults.md). Delays are uniform 1-20 ms
 # in every case so the seeds differ.
 base: ../paper-16-robots.yaml
-seeds: 1
+seeds: 5
 grid:
   algorithm: [adaptive]
   radio.delay: [{model: uniform, low: 0.001, high: 0.02}]
