@@ -23,7 +23,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import manet_sim  # before numpy: one BLAS thread
-from manet_sim.scenario.model import PROFILE_DEFAULTS, PlannerConfig
+from manet_sim.scenario.model import PROFILE_DEFAULTS, BurstLoss, PlannerConfig
 from manet_sim.scenario.sweep_file import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,6 +45,15 @@ SAFE_RULES = ("right_hand", "keep_reach", "lane", "follow_share", "search", "det
               "relax_fade", "last_access_unlinked")
 # a key whose off value is not 0: the value that leaves the behaviour out
 OFF = {"relax_fade": 1.0}
+# The rules of Links under loss matter only under loss: each switched off alone in
+# `safe`, on the two scenarios under loss, over seeds of their own.
+LOSS_RULES = ("relax_fade", "last_access_unlinked")
+LOSS_SEEDS = range(1, 11)
+LOSS_CASES = {  # label -> (scenario, radio fields)
+    "S1, bursts": ("paper-4-robots", {"burst": BurstLoss(p_bad=0.05, p_good=0.25)}),
+    "S2, 10 % loss": ("paper-16-robots", {"loss": 0.1}),
+    "S2, bursts": ("paper-16-robots", {"burst": BurstLoss(p_bad=0.05, p_good=0.25)}),
+}
 
 
 def courtesy_on() -> float:
@@ -81,14 +90,19 @@ def purpose(name: str) -> str:
     return doc.split(" (default by planner.profile", 1)[0].replace("|", "\\|")
 
 
-def run(job: tuple[str, str, str, dict]) -> dict:
-    """One simulation: a scenario file under an algorithm and a planner. A run
-    that raises comes back as its exception's type."""
-    scenario_name, algorithm, profile, values = job
+def run(job: tuple) -> dict:
+    """One simulation: a scenario file under an algorithm and a planner, and
+    optionally a seed and radio fields of its own (``radio.loss`` or
+    ``radio.burst``). A run that raises comes back as its exception's type."""
+    scenario_name, algorithm, profile, values, *extra = job
     try:
         base = manet_sim.load_scenario(ROOT / "scenarios" / f"{scenario_name}.yaml")
         planner = dataclasses.replace(base.planner, profile=profile, **values)
         scenario = dataclasses.replace(base, planner=planner, algorithm=algorithm)
+        if extra:
+            seed, radio = extra
+            scenario = dataclasses.replace(scenario, seed=seed,
+                                           radio=dataclasses.replace(scenario.radio, **radio))
         s = manet_sim.simulate(scenario).summary
     except Exception as e:  # noqa: BLE001 - shown on the page as "error"
         return {"error": type(e).__name__}
@@ -214,6 +228,43 @@ def directions(results: dict) -> str:
             f"of the mission, least under `{low_label}`.")
 
 
+def loss_labels() -> list[str]:
+    return ["safe"] + [f"safe without {key}" for key in LOSS_RULES]
+
+
+def loss_section(results: dict) -> list[str]:
+    """The rules of Links under loss, off one at a time, under loss: per case
+    the mean comm failure and travel time over LOSS_SEEDS, the runs with a
+    collision and the runs in which some robot did not arrive."""
+    lines = ["", "## The rules of Links under loss, under loss", "",
+             *textwrap.wrap(
+                 "These rules change nothing above, where no message is lost. Here each is "
+                 f"switched off alone in `safe` under loss, {len(LOSS_SEEDS)} seeds per case "
+                 f"({LOSS_SEEDS.start}-{LOSS_SEEDS.stop - 1}, the scenario's own seed "
+                 "replaced), bursts being p_bad 0.05 and p_good 0.25. Each cell: mean comm "
+                 "failure, mean travel time of the runs in which every robot arrived, runs "
+                 "with a collision, runs in which some robot did not arrive.",
+                 90, break_on_hyphens=False), ""]
+    columns = ["planner"] + list(LOSS_CASES)
+    lines += ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for label in loss_labels():
+        row = [f"**{label}**" if label == "safe" else
+               f"without `{label.split()[-1]}` (safe: "
+               f"{str(PROFILE_DEFAULTS['safe'][label.split()[-1]]).lower()})"]
+        for case in LOSS_CASES:
+            recs = [results[(case, label, str(seed))] for seed in LOSS_SEEDS]
+            if any("error" in r for r in recs):
+                row.append("error")
+                continue
+            travel = [r["travel"] for r in recs if r["travel"] is not None]
+            row.append(f"{sum(r['comm'] for r in recs) / len(recs):.1f} %, "
+                       f"{_num(sum(travel) / len(travel) if travel else None, ' s')}, "
+                       f"{sum(r['collisions'] > 0 for r in recs)} collided, "
+                       f"{sum(bool(r['not_arrived']) for r in recs)} not arrived")
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
 def page(results: dict, labels: list[str]) -> str:
     intro = (
         "The tuned planner is `planner.profile: paper` (Algorithms 3–4 as written) with every "
@@ -268,6 +319,7 @@ def page(results: dict, labels: list[str]) -> str:
         for name in SCENARIOS:
             row += cells(results[(name, "adaptive", f"safe without {key}")], safe[name])
         lines.append("| " + " | ".join(row) + " |")
+    lines += loss_section(results)
     same = unchanged(results)
     lines += ["", *textwrap.wrap(handover_finding(results), 90, break_on_hyphens=False), "",
               *([*textwrap.wrap(same, 90, break_on_hyphens=False), ""] if same else []),
@@ -302,6 +354,11 @@ def main() -> None:
             for label in REFERENCES:
                 profile, values = planner_values[label]
                 jobs[(name, algorithm, label)] = (name, algorithm, profile, values)
+    for case, (name, radio) in LOSS_CASES.items():
+        for label in loss_labels():
+            profile, values = planner_values[label]
+            for seed in LOSS_SEEDS:
+                jobs[(case, label, str(seed))] = (name, "adaptive", profile, values, seed, radio)
     print(f"{len(jobs)} runs on {WORKERS} processes", flush=True)
     results = run_all(jobs)
     args.out.write_text(page(results, list(planner_values)))

@@ -474,3 +474,26 @@ def test_a_subtree_cut_off_by_a_lost_sync_keeps_together():
     assert manet_sim.load_scenario(PAPER_16).planner.last_access_unlinked  # the safe default
     assert np.mean([failure(s, True) for s in seeds]) < 5.0
     assert np.mean([failure(s, False) for s in seeds]) > 10.0
+
+
+def test_a_disconnected_robot_keeps_to_the_relay_it_handed_over_to(monkeypatch):
+    # Under bursts the routing of the column's far end times out round after
+    # round, and the relays a robot may hand over to are known only while it
+    # is connected. Held to its last access robot in every round that timed
+    # out, a robot that had handed over was pulled back each time and came
+    # to its goal after t_max; keeping the robot its committed plan stays
+    # near (SafeRoundPlanner._partner) lets it go on.
+    def not_arrived(seed):
+        base = manet_sim.load_scenario(PAPER_16)
+        scenario = dataclasses.replace(
+            base, seed=seed,
+            radio=dataclasses.replace(base.radio, burst=dataclasses.replace(
+                base.radio.burst, p_bad=0.05, p_good=0.25)))
+        s = manet_sim.simulate(scenario).summary
+        assert s["collisions"] == 0
+        return [r["id"] for r in s["robots"] if r["arrival_s"] is None]
+
+    seeds = (3, 6)
+    assert [not_arrived(s) for s in seeds] == [[], []]
+    monkeypatch.setattr(sp.SafeRoundPlanner, "_partner", lambda self: None)
+    assert all(not_arrived(s) for s in seeds)

@@ -513,7 +513,31 @@ class SafeRoundPlanner(TreeView):
         r = self.agent.router
         if r.access is not None and r.connected:
             return self._index_of[r.access]
-        return self._last_access()
+        found = self._last_access()
+        if found is not None and self.cfg.last_access_unlinked:
+            partner = self._partner()
+            if partner is not None:
+                return partner
+        return found
+
+    def _partner(self) -> int | None:
+        """While disconnected (``planner.last_access_unlinked``): the robot the
+        committed trajectory stays near, when it is still heard and its own
+        plan does not stay near this robot. That is the access robot or the
+        relay the robot last handed over to: without it, a robot that had
+        handed over was pulled back to its last access robot in every round
+        its routing timed out, where the relays that let it hand over are
+        not known (a flaky region under bursts), and came late to its goal."""
+        me = self.agent.id
+        partner = self._own_near
+        if partner is None or partner == me:
+            return None
+        info = self.agent.neighbours.get(partner)
+        j = self._index_of[partner]
+        if info is None or self.env.now - self._last_heard(partner, info) \
+                > 2 * self.time.beacon_period or self.near_of.get(j) == me:
+            return None
+        return j
 
     def _last_heard(self, robot, info) -> float:
         """When ``robot`` was last heard: its last beacon or PLAN (bursts
