@@ -7,7 +7,6 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import manet_sim
 import manet_sim.world.safe_planning as sp
