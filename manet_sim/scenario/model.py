@@ -340,11 +340,11 @@ class PlannerConfig:
         "last_access: after missed updates, keep staying near the last access robot while it "
         "still beacons from a layer (`safe`: or its PLANs still come)")
     last_access_unlinked: bool = _profiled(
-        "last_access_unlinked: `safe` only: with last_access, also while the last access "
-        "robot has lost its own link (it beacons from no layer), as one lost SYNC cuts off "
-        "the whole subtree below it at once, which then keeps together until the next update "
-        "instead of drifting apart; and near the relay the robot last handed over to, if "
-        "that is whom its committed plan stays near (docs/safety.md)")
+        "last_access_unlinked: with last_access, also while the last access robot has lost "
+        "its own link (it beacons from no layer), as one lost SYNC cuts off the whole subtree "
+        "below it at once, which then keeps together until the next update instead of "
+        "drifting apart; under `safe`, near the relay the robot last handed over to instead, "
+        "if that is whom its committed plan stays near (docs/safety.md)")
     right_hand: float = _profiled(
         "right_hand: `safe` only: pull to the right, at this weight, when a neighbour blocks "
         "the way (the tie-breaking rule of docs/safety.md)", non_negative)

@@ -117,7 +117,8 @@ class TreeView:
         drift off. The routing itself still counts this robot disconnected
         until an update arrives. The last access robots of one update form
         its tree, and a robot's parent holds an update at least as new as
-        its own, so these robots never stay near each other in a ring."""
+        its own, so last access robots never form a ring (the safe shell may
+        keep a relay instead: ``SafeRoundPlanner._partner``)."""
         r = self.agent.router
         if self.cfg.last_access and r.last_access is not None and not r.is_leader:
             info = self.agent.neighbours.get(r.last_access)
