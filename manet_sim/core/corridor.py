@@ -505,9 +505,7 @@ def _near_rows(rows: _Rows, pb: Problem, st: _Structure, q0: np.ndarray, near: t
         rhs = bound - (rel[point, 0] * ex + rel[point, 1] * ey)
         extra = None
         if soft:  # the slack, in full at t0 and down to soft_fade of it at the horizon
-            share = np.ones(len(x))
-            if pb.soft_fade < 1.0:
-                share = 1.0 - (1.0 - pb.soft_fade) * np.minimum(tau[point] / pb.horizon, 1.0)
+            share = 1.0 - (1.0 - pb.soft_fade) * np.minimum(tau[point] / pb.horizon, 1.0)
             extra = {rows.edges: -share}
         rows.add(x, rhs, extra, sides=point)
 

@@ -124,10 +124,14 @@ class TreeView:
             info = self.agent.neighbours.get(r.last_access)
             if (info is not None and info.layer is not None
                     and (info.layer < r.n or self.cfg.last_access_unlinked)
-                    and self.env.now - self._last_heard(r.last_access, info)
-                    <= 2 * self.time.beacon_period):
+                    and self._heard_lately(r.last_access, info)):
                 return self._index_of[r.last_access]
         return None
+
+    def _heard_lately(self, robot, info) -> bool:
+        """``robot`` (``info``: its entry in the neighbour table) was heard
+        within the last two beacon periods: it is still in radio range."""
+        return self.env.now - self._last_heard(robot, info) <= 2 * self.time.beacon_period
 
     def _last_heard(self, robot, info) -> float:
         """When ``robot`` was last heard: its last beacon."""

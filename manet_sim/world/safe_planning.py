@@ -528,16 +528,12 @@ class SafeRoundPlanner(TreeView):
         handed over was pulled back to its last access robot in every round
         its routing timed out, where the relays that let it hand over are
         not known (a flaky region under bursts), and came late to its goal."""
-        me = self.agent.id
         partner = self._own_near
-        if partner is None or partner == me:
+        info = None if partner is None else self.agent.neighbours.get(partner)
+        if info is None or not self._heard_lately(partner, info):
             return None
-        info = self.agent.neighbours.get(partner)
         j = self._index_of[partner]
-        if info is None or self.env.now - self._last_heard(partner, info) \
-                > 2 * self.time.beacon_period or self.near_of.get(j) == me:
-            return None
-        return j
+        return None if self.near_of.get(j) == self.agent.id else j
 
     def _last_heard(self, robot, info) -> float:
         """When ``robot`` was last heard: its last beacon or PLAN (bursts
